@@ -1,0 +1,1 @@
+"""Pieces shared by the env and the algorithms: observation layout, layers, buffers, urgency."""
