@@ -23,5 +23,26 @@ __all__ = [
     "ConservativeVehicle",
     "MultiAgentHighwayEnv",
     "VeryAggressiveVehicle",
+    "make_joint_vec_env",
     "register_envs",
 ]
+
+
+def make_joint_vec_env(
+    scenario: str = "normal",
+    n_envs: int = 1,
+    seed: int | None = 0,
+    config: dict | None = None,
+    vec_env_cls: type | None = None,
+):
+    """A Monitor-wrapped VecEnv of ``n_envs`` joint MultiAgentHighway envs, env k seeded ``seed + k``.
+
+    :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``
+    """
+    from stable_baselines3.common.env_util import make_vec_env
+
+    register_envs()
+    return make_vec_env(
+        ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls,
+        env_kwargs={"scenario": scenario, "config": config},
+    )

@@ -19,8 +19,10 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
+from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.scenarios import scenario_config
+from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
 
 N_ACTIONS = 5
 """DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
@@ -55,6 +57,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "observed_vehicles": 5,
                 "perception_distance": 180.0,
                 "see_behind": False,
+                "intention": None,  # None | "gcn_gru" | "lstm" | "constant_velocity" | "polynomial" | path
                 "aggressive_ratio": 0.5,
                 "very_aggressive_share": 0.5,
                 "initial_speed_range": [20.0, 30.0],
@@ -98,6 +101,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         if full["simulation_frequency"] % full["policy_frequency"]:
             raise ValueError("simulation_frequency must be a multiple of policy_frequency, got "
                              f"{full['simulation_frequency']} and {full['policy_frequency']}")
+        validate_intention(full["intention"])
 
     def configure(self, config: dict) -> None:
         super().configure(config)
@@ -107,12 +111,19 @@ class MultiAgentHighwayEnv(HighwayEnv):
     @property
     def layout(self) -> ObservationLayout:
         """The observation layout (feature order, normalisation ranges) of this env."""
-        return ObservationLayout(self.config["observed_vehicles"], self.config["lanes_count"])
+        return ObservationLayout(self.config["observed_vehicles"], self.config["lanes_count"],
+                                 intention=self.config["intention"] is not None)
 
     def define_spaces(self) -> None:
         super().define_spaces()
         self.stock_observation_type = self.observation_type
-        self.observation_type = MultiAgentKinematicsObservation(self, self.layout, self.config["see_behind"])
+        if self.config["intention"] is None:
+            self.observation_type = MultiAgentKinematicsObservation(self, self.layout, self.config["see_behind"])
+        else:  # pred_x, pred_y from a trajectory predictor (sb3_mqlc.intent, docs/intention.md)
+            predictor = resolve_predictor(self.config["intention"], self.config["observed_vehicles"],
+                                          dt=1.0 / self.config["policy_frequency"])
+            self.observation_type = IntentionKinematicsObservation(
+                self, self.layout, predictor, self.config["see_behind"])
         self.observation_space = self.observation_type.space()
         self.action_space = spaces.MultiDiscrete([N_ACTIONS] * self.config["controlled_vehicles"])
 
@@ -155,7 +166,12 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def _initial_speed(self) -> float:
         return float(self.np_random.uniform(*self.config["initial_speed_range"]))
 
-    # --- step ----------------------------------------------------------------------------------
+    # --- reset and step -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        obs, info = super().reset(seed=seed, options=options)
+        info["action"] = None  # highway-env puts an unseeded random sample here
+        return obs, info
+
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         joint = self._joint_action(action)
         self.time += 1 / self.config["policy_frequency"]

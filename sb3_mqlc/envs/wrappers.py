@@ -1,0 +1,161 @@
+"""Adapters that let SB3's single-agent algorithms drive the multi-agent highway.
+
+- :class:`AgentVecEnv`: SB3's parameter-sharing recipe. A VecEnv of ``n`` joint envs becomes a
+  VecEnv of ``n * N`` agent slots, each ``Discrete(5)`` with observation ``(V, F)`` and its own
+  reward r_i. All N slots of a joint env end together. It counts agent-steps: one joint env step
+  is N agent-steps, so budget comparisons in joint env steps.
+- :class:`JointActionWrapper`: one centralised agent, ``Discrete(5**N)`` over the flattened joint
+  observation (B-GAP's "D3QN with the state as input").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+
+def _joint_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> tuple[int, int]:
+    """(N, actions per agent) of a joint env; ``TypeError`` if the spaces are not the highway's."""
+    if not isinstance(action_space, spaces.MultiDiscrete) or action_space.nvec.ndim != 1:
+        raise TypeError(f"expected a MultiDiscrete joint action space, got {action_space}")
+    if len(set(action_space.nvec.tolist())) != 1:
+        raise TypeError(f"every agent must have the same number of actions, got {action_space.nvec}")
+    if not isinstance(observation_space, spaces.Box) or observation_space.shape[0] != len(action_space.nvec):
+        raise TypeError(
+            f"expected a Box(N, V, F) observation with N = {len(action_space.nvec)}, got {observation_space}"
+        )
+    return len(action_space.nvec), int(action_space.nvec[0])
+
+
+class AgentVecEnv(VecEnv):
+    """Each controlled vehicle of each joint env as its own VecEnv slot (parameter sharing).
+
+    Slot ``k * N + i`` is agent ``i`` of joint env ``k``. Its reward is ``info["agent_rewards"][i]``;
+    its done flag is the joint env's; on the end of an episode its info holds its own
+    ``terminal_observation`` ``(V, F)`` and the joint env's ``TimeLimit.truncated``. A Monitor's
+    ``episode`` entry (the joint return) is passed on in slot ``k * N`` only, so each episode is
+    counted once.
+
+    :param venv: a VecEnv of joint envs with ``Box(N, V, F)`` observations and
+        ``MultiDiscrete([A] * N)`` actions
+    """
+
+    def __init__(self, venv: VecEnv) -> None:
+        self.venv = venv
+        self.n_agents, n_actions = _joint_spaces(venv.observation_space, venv.action_space)
+        box = venv.observation_space
+        agent_obs = spaces.Box(low=box.low[0], high=box.high[0], dtype=box.dtype)
+        self.n_joint_envs = venv.num_envs
+        super().__init__(venv.num_envs * self.n_agents, agent_obs, spaces.Discrete(n_actions))
+        self._actions: np.ndarray | None = None
+
+    def _split_obs(self, obs: np.ndarray) -> np.ndarray:
+        return obs.reshape((self.num_envs, *self.observation_space.shape))
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        self.reset_infos = [dict(info) for info in self.venv.reset_infos for _ in range(self.n_agents)]
+        return self._split_obs(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions).reshape(self.n_joint_envs, self.n_agents)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, _, dones, infos = self.venv.step_wait()
+        rewards = np.concatenate([np.asarray(info["agent_rewards"], dtype=np.float32) for info in infos])
+        slot_infos = [self._slot_info(info, i) for info in infos for i in range(self.n_agents)]
+        return self._split_obs(obs), rewards, np.repeat(dones, self.n_agents), slot_infos
+
+    def _slot_info(self, info: dict[str, Any], agent: int) -> dict[str, Any]:
+        slot = {key: value for key, value in info.items() if key not in ("terminal_observation", "episode")}
+        slot["agent_index"] = agent
+        slot["agent_reward"] = float(info["agent_rewards"][agent])
+        if "terminal_observation" in info:
+            slot["terminal_observation"] = info["terminal_observation"][agent]
+        if "episode" in info and agent == 0:
+            slot["episode"] = info["episode"]
+        return slot
+
+    # --- slot -> joint env bookkeeping ------------------------------------------------------
+    def _joint_indices(self, indices: VecEnvIndices) -> list[int]:
+        return [slot // self.n_agents for slot in self._get_indices(indices)]
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        return self.venv.seed(seed)
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        self.venv.set_options(options)
+
+    def get_images(self) -> list[np.ndarray | None]:
+        return self.venv.get_images()
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        return self.venv.render(mode)
+
+    def has_attr(self, attr_name: str) -> bool:
+        return self.venv.has_attr(attr_name)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        joint = self._joint_indices(indices)
+        values = self.venv.get_attr(attr_name, sorted(set(joint)))
+        by_env = dict(zip(sorted(set(joint)), values))
+        return [by_env[k] for k in joint]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        self.venv.set_attr(attr_name, value, sorted(set(self._joint_indices(indices))))
+
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list:
+        joint = self._joint_indices(indices)
+        values = self.venv.env_method(method_name, *method_args, indices=sorted(set(joint)), **method_kwargs)
+        by_env = dict(zip(sorted(set(joint)), values))
+        return [by_env[k] for k in joint]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        joint = self._joint_indices(indices)
+        values = self.venv.env_is_wrapped(wrapper_class, sorted(set(joint)))
+        by_env = dict(zip(sorted(set(joint)), values))
+        return [by_env[k] for k in joint]
+
+
+def joint_index_to_actions(index: int, n_agents: int, n_actions: int = 5) -> tuple[int, ...]:
+    """Joint index ``sum_i a_i * n_actions**i`` -> per-agent actions ``(a_0, ..., a_{N-1})``."""
+    if not 0 <= index < n_actions**n_agents:
+        raise ValueError(f"joint index must lie in [0, {n_actions ** n_agents}), got {index}")
+    return tuple((index // n_actions**i) % n_actions for i in range(n_agents))
+
+
+def actions_to_joint_index(actions: Iterable[int], n_actions: int = 5) -> int:
+    """Per-agent actions -> joint index ``sum_i a_i * n_actions**i``."""
+    return int(sum(int(a) * n_actions**i for i, a in enumerate(actions)))
+
+
+class JointActionWrapper(gym.Wrapper):
+    """A centralised single agent: ``Discrete(5**N)`` actions over the flattened joint observation.
+
+    :param env: a joint env with ``Box(N, V, F)`` observations and ``MultiDiscrete([A] * N)`` actions
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.n_agents, self.n_actions = _joint_spaces(env.observation_space, env.action_space)
+        box = env.observation_space
+        self.observation_space = spaces.Box(low=box.low.ravel(), high=box.high.ravel(), dtype=box.dtype)
+        self.action_space = spaces.Discrete(self.n_actions**self.n_agents)
+
+    def reset(self, **kwargs) -> tuple[np.ndarray, dict]:
+        obs, info = self.env.reset(**kwargs)
+        return obs.ravel(), info
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
+        joint = np.array(joint_index_to_actions(int(action), self.n_agents, self.n_actions))
+        obs, reward, terminated, truncated, info = self.env.step(joint)
+        return obs.ravel(), reward, terminated, truncated, info

@@ -1,0 +1,1 @@
+"""Experiment protocol: metrics, comparison runner, plots (library code the CLI calls)."""

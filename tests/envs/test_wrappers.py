@@ -1,0 +1,92 @@
+"""AgentVecEnv (parameter sharing) and JointActionWrapper (centralised)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3 import DQN
+
+from sb3_mqlc.envs import make_joint_vec_env
+from sb3_mqlc.envs.wrappers import (
+    AgentVecEnv,
+    JointActionWrapper,
+    actions_to_joint_index,
+    joint_index_to_actions,
+)
+from tests.conftest import TINY
+
+
+def test_agent_vec_env_shapes_rewards_and_simultaneous_ends():
+    joint = make_joint_vec_env("sparse", n_envs=2, seed=0, config=dict(TINY))
+    venv = AgentVecEnv(joint)
+    assert venv.num_envs == 4 and venv.n_agents == 2
+    assert venv.observation_space.shape == (5, 5) and venv.action_space == spaces.Discrete(5)
+    obs = venv.reset()
+    assert obs.shape == (4, 5, 5)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(3 * TINY["duration"]):
+        actions = rng.integers(0, 5, size=4)
+        obs, rewards, dones, infos = venv.step(actions)
+        assert obs.shape == (4, 5, 5) and rewards.shape == (4,) and dones.shape == (4,)
+        for k in range(2):
+            slot = slice(2 * k, 2 * k + 2)
+            np.testing.assert_allclose(rewards[slot], infos[2 * k]["agent_rewards"], rtol=1e-6)
+            assert dones[2 * k] == dones[2 * k + 1]
+            if dones[2 * k]:
+                ended += 1
+                for i in range(2):
+                    info = infos[2 * k + i]
+                    assert info["terminal_observation"].shape == (5, 5)
+                    assert "TimeLimit.truncated" in info
+                assert "episode" in infos[2 * k] and "episode" not in infos[2 * k + 1]
+    assert ended >= 2
+
+
+def test_agent_vec_env_slot_observations_are_each_agents_view():
+    joint = make_joint_vec_env("sparse", n_envs=1, seed=3, config=dict(TINY))
+    reference = joint.reset()
+    venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=3, config=dict(TINY)))
+    obs = venv.reset()
+    np.testing.assert_array_equal(obs, reference[0])
+
+
+def test_agent_vec_env_rejects_non_joint_envs():
+    from stable_baselines3.common.env_util import make_vec_env
+
+    with pytest.raises(TypeError, match="MultiDiscrete"):
+        AgentVecEnv(make_vec_env("CartPole-v1", n_envs=1))
+
+
+def test_sb3_dqn_learns_through_agent_vec_env():
+    venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=0, config=dict(TINY)))
+    model = DQN("MlpPolicy", venv, learning_starts=20, buffer_size=500, batch_size=8,
+                policy_kwargs={"net_arch": [16]}, seed=0)
+    model.learn(total_timesteps=60)
+    assert model.num_timesteps >= 60
+    actions, _ = model.predict(venv.reset(), deterministic=True)
+    assert actions.shape == (2,)
+
+
+@pytest.mark.parametrize("n_agents", [1, 2, 3, 4, 5])
+def test_joint_index_round_trip(n_agents):
+    for index in range(5**n_agents):
+        actions = joint_index_to_actions(index, n_agents)
+        assert len(actions) == n_agents and all(0 <= a < 5 for a in actions)
+        assert actions_to_joint_index(actions) == index
+    assert joint_index_to_actions(1, n_agents)[0] == 1  # agent 0 is the least significant digit
+    with pytest.raises(ValueError):
+        joint_index_to_actions(5**n_agents, n_agents)
+
+
+def test_joint_action_wrapper_spaces_and_step():
+    env = JointActionWrapper(gym.make("MultiAgentHighway-v0", scenario="sparse", config=dict(TINY)))
+    assert env.action_space == spaces.Discrete(25)
+    assert env.observation_space.shape == (2 * 5 * 5,)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (50,)
+    obs, reward, *_ , info = env.step(actions_to_joint_index((3, 1)))
+    assert obs.shape == (50,)
+    assert info["action"] == (3, 1)
