@@ -118,7 +118,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
         super().define_spaces()
         self.stock_observation_type = self.observation_type
         if self.config["intention"] is None:
-            self.observation_type = MultiAgentKinematicsObservation(self, self.layout, self.config["see_behind"])
+            self.observation_type = MultiAgentKinematicsObservation(
+                self, self.layout, self.config["see_behind"])
         else:  # pred_x, pred_y from a trajectory predictor (sb3_mqlc.intent, docs/intention.md)
             predictor = resolve_predictor(self.config["intention"], self.config["observed_vehicles"],
                                           dt=1.0 / self.config["policy_frequency"])

@@ -1,0 +1,44 @@
+"""Intention prediction (the paper's Omega_I): trajectory histories, predictors, data, training.
+
+Imports flow ``common <- intent <- envs``: nothing here imports :mod:`sb3_mqlc.envs` at module
+level (data collection imports it inside its functions). See ``docs/intention.md``.
+"""
+
+from sb3_mqlc.intent.features import IntentionFeatures
+from sb3_mqlc.intent.history import AgentHistories, AgentHistory
+from sb3_mqlc.intent.predictors import (
+    ConstantVelocityPredictor,
+    GCNGRUPredictor,
+    LSTMPredictor,
+    NeuralPredictor,
+    PolynomialPredictor,
+    TrajectoryPredictor,
+    make_predictor,
+)
+from sb3_mqlc.intent.weights import (
+    DEFAULT_WEIGHTS,
+    INTENTION_NAMES,
+    load_predictor,
+    resolve_predictor,
+    save_predictor,
+    validate_intention,
+)
+
+__all__ = [
+    "DEFAULT_WEIGHTS",
+    "INTENTION_NAMES",
+    "AgentHistories",
+    "AgentHistory",
+    "ConstantVelocityPredictor",
+    "GCNGRUPredictor",
+    "IntentionFeatures",
+    "LSTMPredictor",
+    "NeuralPredictor",
+    "PolynomialPredictor",
+    "TrajectoryPredictor",
+    "load_predictor",
+    "make_predictor",
+    "resolve_predictor",
+    "save_predictor",
+    "validate_intention",
+]
