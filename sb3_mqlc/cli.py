@@ -1,0 +1,94 @@
+"""``sb3-mqlc``: train, evaluate and compare on MultiAgentHighway-v0.
+
+    sb3-mqlc train --algo dqn --scenario normal --joint-steps 2000 --seed 0 --out runs/dqn
+    sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --episodes 20
+    sb3-mqlc evaluate --algo random --scenario normal --episodes 20
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import yaml
+
+from sb3_mqlc.envs import SCENARIOS, make_joint_vec_env, register_envs
+from sb3_mqlc.experiments.algos import ALGOS, get_algo
+from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
+from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
+
+
+def load_hyperparams(path: str | None) -> dict:
+    """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
+    if path is None:
+        return {}
+    data = yaml.safe_load(Path(path).read_text())
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
+    return data
+
+
+def cmd_train(args: argparse.Namespace) -> None:
+    spec = get_algo(args.algo)
+    seed = check_training_seed(args.seed)
+    config = json.loads(args.config) if args.config else None
+    venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=seed, config=config)
+    model = spec.build(venv, seed, load_hyperparams(args.hyperparams))
+    start = time.time()
+    n_agents = venv.action_space.nvec.size
+    model.learn(total_timesteps=spec.timesteps(args.joint_steps, n_agents), progress_bar=args.progress_bar)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model.save(out / "model.zip")
+    print(f"trained {args.algo} for {args.joint_steps} joint env steps in {time.time() - start:.0f} s -> {out}")
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    config = json.loads(args.config) if args.config else None
+    env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
+    if args.algo == "random":
+        policy = random_policy(env, seed=0)
+    else:
+        if args.model is None:
+            raise ValueError(f"--model is required to evaluate {args.algo!r}")
+        policy = get_algo(args.algo).model_class.load(args.model, device="cpu")
+    print(format_summary(args.algo, summarize(evaluate(policy, env, eval_seeds(args.episodes)))))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sb3-mqlc", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    train = sub.add_parser("train", help="train one algorithm and save it")
+    train.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
+    train.add_argument("--out", required=True, help="output folder (model.zip)")
+    train.add_argument("--joint-steps", type=int, default=2000, help="budget in joint env steps")
+    train.add_argument("--n-envs", type=int, default=1)
+    train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
+    train.add_argument("--progress-bar", action="store_true")
+    train.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")
+    ev.add_argument("--algo", default="dqn", choices=sorted(ALGOS) + ["random"])
+    ev.add_argument("--model", help="path of a saved model.zip")
+    ev.add_argument("--episodes", type=int, default=20)
+    ev.set_defaults(func=cmd_evaluate)
+
+    for p in (train, ev):
+        p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
+        p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
+        p.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    register_envs()
+    args = build_parser().parse_args(argv)
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Create .venv (if missing) and install sb3-mqlc with its dev extra into it.
+# torch is pinned to 2.13.0 here only because a CPU build of that release is on this project's
+# machines; the package itself accepts torch >=2.1,<3. Set SB3_MQLC_TORCH="" to skip the pin.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PYTHON="${PYTHON:-python3}"
+[ -x .venv/bin/python ] || "$PYTHON" -m venv .venv
+.venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
+TORCH_SPEC="${SB3_MQLC_TORCH-torch==2.13.0}"
+if [ -n "$TORCH_SPEC" ] && ! .venv/bin/python -c "import torch" >/dev/null 2>&1; then
+  .venv/bin/python -m pip install -q "$TORCH_SPEC"
+fi
+.venv/bin/python -m pip install -q -e ".[dev]"
+.venv/bin/python -c "import sb3_mqlc, torch, stable_baselines3, highway_env; print('sb3_mqlc', sb3_mqlc.__version__, '| torch', torch.__version__, '| SB3', stable_baselines3.__version__, '| highway-env', highway_env.__version__)"
