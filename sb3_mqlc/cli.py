@@ -19,6 +19,7 @@ from sb3_mqlc.envs import SCENARIOS, make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import ALGOS, get_algo
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
 from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
+from sb3_mqlc.intent.cli import add_predictor_parser
 
 
 def load_hyperparams(path: str | None) -> dict:
@@ -81,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
         p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
         p.add_argument("--seed", type=int, default=0)
+
+    add_predictor_parser(sub)  # sb3-mqlc predictor collect | train | evaluate (sb3_mqlc.intent.cli)
     return parser
 
 

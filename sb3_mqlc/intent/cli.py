@@ -1,0 +1,121 @@
+"""``sb3-mqlc predictor collect | train | evaluate``.
+
+Wire into the main CLI with ``add_predictor_parser(subparsers)``; the parsed namespace carries its
+handler in ``args.func`` (also callable directly as :func:`run_predictor_command`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``predictor`` with its ``collect``, ``train`` and ``evaluate`` subcommands."""
+    parser = subparsers.add_parser("predictor", help="trajectory predictors for the intention features",
+                                   description="Collect trajectory data, train and evaluate predictors.")
+    sub = parser.add_subparsers(dest="predictor_command", required=True)
+
+    collect = sub.add_parser("collect", help="record trajectories from MultiAgentHighway-v0")
+    collect.add_argument("--scenario", default="normal", choices=["sparse", "normal", "dense"])
+    collect.add_argument("--episodes", type=int, default=20)
+    collect.add_argument("--seed", type=int, default=0, help="episode i uses reset(seed=seed + i)")
+    collect.add_argument("--policy", default="random_idle", choices=["random_idle", "random"],
+                         help="AV driving policy: IDLE with prob --idle-prob, else uniform available action")
+    collect.add_argument("--idle-prob", type=float, default=0.5)
+    collect.add_argument("--out", required=True, help="output .npz")
+    collect.add_argument("--no-progress", action="store_true")
+
+    train = sub.add_parser("train", help="train a learned predictor with MSE")
+    train.add_argument("--kind", default="gcn_gru", choices=["gcn_gru", "lstm"])
+    train.add_argument("--data", nargs="+", required=True, help="training .npz files (collect's output)")
+    train.add_argument("--out", required=True, help="output weights .pt")
+    train.add_argument("--epochs", type=int, default=100)
+    train.add_argument("--batch-size", type=int, default=64)
+    train.add_argument("--lr", type=float, default=1e-3)
+    train.add_argument("--weight-decay", type=float, default=0.0)
+    train.add_argument("--val-fraction", type=float, default=0.15, help="share of episodes held out")
+    train.add_argument("--patience", type=int, default=10, help="early stopping: epochs without improvement")
+    train.add_argument("--hidden", type=int, default=256)
+    train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
+    train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--device", default="cpu")
+    train.add_argument("--no-progress", action="store_true")
+
+    evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
+    evaluate.add_argument("--data", nargs="+", required=True, help="test .npz files (one table row group each)")
+    evaluate.add_argument("--weights", nargs="*", default=None,
+                          help="NAME=PATH of learned predictors (default: the shipped gcn_gru and lstm)")
+    evaluate.add_argument("--markdown", default=None, help="also write the table to this Markdown file")
+    evaluate.add_argument("--json", default=None, help="also write the metrics as JSON")
+
+    parser.set_defaults(func=run_predictor_command)
+    return parser
+
+
+def run_predictor_command(args: argparse.Namespace) -> int:
+    """Handler of ``sb3-mqlc predictor ...``; returns the exit status."""
+    if args.predictor_command == "collect":
+        from sb3_mqlc.intent.data import collect
+
+        data = collect(args.scenario, args.episodes, args.seed, args.policy, args.idle_prob,
+                       progress=not args.no_progress)
+        path = data.save(args.out)
+        print(f"wrote {len(data)} samples ({data.meta['env_steps']} env steps, {args.episodes} episodes) "
+              f"to {path}")
+        return 0
+    if args.predictor_command == "train":
+        from sb3_mqlc.intent.data import TrajectoryDataset
+        from sb3_mqlc.intent.training import TrainConfig, train_predictor
+        from sb3_mqlc.intent.weights import save_predictor
+
+        data = TrajectoryDataset.concatenate([TrajectoryDataset.load(p) for p in args.data])
+        kwargs = {"hidden": args.hidden, "residual": not args.no_residual}
+        if args.kind == "gcn_gru":
+            kwargs["readout"] = args.readout
+        config = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                             weight_decay=args.weight_decay, val_fraction=args.val_fraction,
+                             patience=args.patience, seed=args.seed, device=args.device,
+                             progress=not args.no_progress)
+        predictor, report = train_predictor(args.kind, data, config, **kwargs)
+        meta = {"data": [str(p) for p in args.data], "samples": len(data), "train": report,
+                "command": "sb3-mqlc " + " ".join(sys.argv[1:]) if sys.argv else ""}
+        path = save_predictor(predictor, args.out, meta)
+        print(f"best val MSE {report['best_val_mse']:.4f} m^2 at epoch {report['best_epoch']}; wrote {path}")
+        return 0
+    if args.predictor_command == "evaluate":
+        from sb3_mqlc.intent.evaluation import default_predictors, evaluate_all, markdown_table
+
+        weights = None
+        if args.weights is not None:
+            weights = {}
+            for item in args.weights:
+                name, sep, path = item.partition("=")
+                if not sep:
+                    raise SystemExit(f"--weights expects NAME=PATH, got {item!r}")
+                weights[name] = path
+        predictors = default_predictors(weights)
+        results = evaluate_all(predictors, args.data)
+        table = markdown_table(results)
+        print(table)
+        if args.markdown:
+            Path(args.markdown).write_text(table + "\n")
+        if args.json:
+            Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+        return 0
+    raise SystemExit(f"unknown predictor command {args.predictor_command!r}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m sb3_mqlc.intent.cli predictor ...``)."""
+    parser = argparse.ArgumentParser(prog="sb3-mqlc")
+    add_predictor_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
