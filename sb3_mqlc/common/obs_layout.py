@@ -118,3 +118,19 @@ def absolute_speeds(obs):
     speeds = vx * 1.0
     speeds[..., 1:] = vx[..., 1:] + ego
     return speeds * obs[..., 0]
+
+
+def relative_positions_metres(obs, lanes_count: int = 6):
+    """(x, y) of every row relative to the ego in metres, the ego at (0, 0).
+
+    The relative ranges are symmetric about 0, so the map from [-1, 1] is a plain scaling.
+
+    :param obs: ``(..., V, F)`` normalised observations (NumPy or torch)
+    :param lanes_count: lanes of the road, which sets the ``y`` range
+    :return: ``(..., V, 2)``; absent rows stay 0
+    """
+    pos = relative_positions(obs)
+    pos[..., 0] = pos[..., 0] * (X_RANGE[1] - X_RANGE[0]) / 2.0
+    y_low, y_high = y_range(lanes_count)
+    pos[..., 1] = pos[..., 1] * (y_high - y_low) / 2.0
+    return pos

@@ -1,0 +1,105 @@
+"""Decision urgency and priority (the paper's Eq. 13-14).
+
+For agent ``i`` and the ``V - 1`` neighbours it observes (its ``(V, F)`` observation)::
+
+    urgency_i = m_velocity_i + t_density_i + alpha * s_variance_i          (Eq. 14)
+    m_velocity_i = mean speed of the present vehicles [m/s] / velocity_scale
+    t_density_i  = (neighbours closer than density_radius [m]) / (V - 1) / density_scale
+    s_variance_i = variance of the present vehicles' speeds [(m/s)^2] / variance_scale
+    priority_i   = high if urgency_i > epsilon else low                  (Eq. 13)
+
+Speeds are longitudinal and absolute (the ego's own plus the neighbours' relative ``vx``), positions
+are relative to the ego and in metres, both read through :mod:`sb3_mqlc.common.obs_layout`; absent
+rows (presence 0) are ignored. The variance is the population variance over the present vehicles.
+
+The default scales are calibrated on the ``normal`` scenario so that the distribution resembles the
+paper's Figure 7 (more than half of the decisions below 0.5, about 9 % above 1.5); the measurement
+and the command that made it are in ``docs/mqlc.md``. The paper gives no numbers for the scales
+(the authors' code divides normalised values by 1, 100 and 0.05), so they are configuration, not
+constants of the method.
+
+All functions accept NumPy arrays and torch tensors alike, with any leading batch shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from sb3_mqlc.common.obs_layout import absolute_speeds, relative_positions_metres
+
+
+@dataclass(frozen=True)
+class UrgencyConfig:
+    """Scales of the urgency terms (Eq. 14).
+
+    :param speed_variance_weight: alpha, the weight of the speed-variance term (Table 3: 2)
+    :param velocity_scale: m/s that count as 1 in the mean-velocity term
+    :param density_scale: neighbour fraction that counts as 1 in the density term
+    :param variance_scale: (m/s)^2 of speed variance that count as 1 in the variance term
+    :param density_radius: metres around the ego within which a neighbour counts for the density
+    :param lanes_count: lanes of the road (sets the ``y`` normalisation range)
+    """
+
+    speed_variance_weight: float = 2.0
+    velocity_scale: float = 200.0
+    density_scale: float = 0.25
+    variance_scale: float = 200.0
+    density_radius: float = 15.0
+    lanes_count: int = 6
+
+    def __post_init__(self) -> None:
+        for name in ("velocity_scale", "density_scale", "variance_scale", "density_radius"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"UrgencyConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.speed_variance_weight < 0:
+            raise ValueError(f"speed_variance_weight (alpha) must be >= 0, got {self.speed_variance_weight!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _sum(x, axis: int):
+    return x.sum(axis=axis)  # works for NumPy (axis) and torch (axis is an alias of dim)
+
+
+def urgency_terms(obs, config: UrgencyConfig | None = None) -> dict:
+    """The unscaled terms of Eq. 14 for every agent.
+
+    :param obs: ``(..., V, F)`` normalised observations
+    :param config: scales (only ``density_radius`` and ``lanes_count`` are used here)
+    :return: ``{"mean_speed": m/s, "density": fraction of the V-1 neighbour slots within the radius,
+        "speed_variance": (m/s)^2}``, each of shape ``(...)``
+    """
+    config = config or UrgencyConfig()
+    present = (obs[..., 0] > 0.5) * 1.0
+    count = _sum(present, -1).clip(min=1.0)
+    speeds = absolute_speeds(obs)
+    mean_speed = _sum(speeds * present, -1) / count
+    variance = _sum(((speeds - mean_speed[..., None]) ** 2) * present, -1) / count
+    pos = relative_positions_metres(obs, config.lanes_count)
+    distance = _sum(pos**2, -1) ** 0.5
+    close = (distance < config.density_radius) * present
+    slots = max(obs.shape[-2] - 1, 1)
+    density = (_sum(close, -1) - close[..., 0]) / slots
+    return {"mean_speed": mean_speed, "density": density, "speed_variance": variance}
+
+
+def urgency(obs, config: UrgencyConfig | None = None):
+    """``urgency_i`` of Eq. 14 for every agent.
+
+    :param obs: ``(..., V, F)`` normalised observations (e.g. ``(N, V, F)`` or ``(B, N, V, F)``)
+    :param config: the scales; ``UrgencyConfig()`` (the calibrated defaults) when ``None``
+    :return: ``(...)`` urgency values, same library as ``obs``
+    """
+    config = config or UrgencyConfig()
+    terms = urgency_terms(obs, config)
+    return (
+        terms["mean_speed"] / config.velocity_scale
+        + terms["density"] / config.density_scale
+        + config.speed_variance_weight * terms["speed_variance"] / config.variance_scale
+    )
+
+
+def high_priority(urgency_values, urgency_threshold: float = 1.0):
+    """Eq. 13: ``True`` where ``urgency_i > epsilon`` (high priority: keep the greedy action)."""
+    return urgency_values > urgency_threshold

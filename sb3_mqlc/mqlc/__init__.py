@@ -1,0 +1,25 @@
+"""MQLC (Mix Q-learning for Lane Changing) and its QCOMBO baseline."""
+
+from sb3_mqlc.mqlc.mqlc import MQLC
+from sb3_mqlc.mqlc.policies import (
+    ARBITRATION_MODES,
+    ArbitrationResult,
+    MlpPolicy,
+    MQLCPolicy,
+    MQLCQNetwork,
+    MultiAgentHighwayPolicy,
+    arbitrate,
+)
+from sb3_mqlc.mqlc.qcombo import QCOMBO
+
+__all__ = [
+    "ARBITRATION_MODES",
+    "MQLC",
+    "QCOMBO",
+    "ArbitrationResult",
+    "MQLCPolicy",
+    "MQLCQNetwork",
+    "MlpPolicy",
+    "MultiAgentHighwayPolicy",
+    "arbitrate",
+]

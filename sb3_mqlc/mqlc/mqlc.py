@@ -1,0 +1,426 @@
+"""MQLC: Mix Q-learning for Lane Changing, as a Stable-Baselines3 off-policy algorithm.
+
+Paper: "Mix Q-learning for Lane Changing" (section III.B, Eq. 6-14, Algorithms 1-2). The losses
+are QCOMBO's (Zhang et al. 2019); the execution adds the priority-gated global arbitration.
+See ``docs/mqlc.md``.
+"""
+
+from __future__ import annotations
+
+import io
+import pathlib
+import warnings
+from collections.abc import Sequence
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import (
+    FloatSchedule,
+    LinearSchedule,
+    get_parameters_by_name,
+    polyak_update,
+    update_learning_rate,
+)
+from torch.nn import functional as F
+
+from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
+from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
+from sb3_mqlc.common.urgency import UrgencyConfig, urgency
+from sb3_mqlc.mqlc.policies import ARBITRATION_MODES, MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy, check_joint_spaces
+
+SelfMQLC = TypeVar("SelfMQLC", bound="MQLC")
+
+EXPLORATION_RULES = ("epsilon", "boltzmann")
+
+
+class MQLC(OffPolicyAlgorithm):
+    """Mix Q-learning for Lane Changing (MQLC).
+
+    An individual Q network (shared by all agents) and a global Q network over the joint action,
+    trained with QCOMBO's losses ``L = L_glo + L_ind + reg_coef * L_reg`` (Eq. 6-12); actions are
+    chosen by priority-gated arbitration (Eq. 13-14, Algorithm 1). Defaults from the paper's Table 3.
+
+    :param policy: ``"MultiAgentHighway"`` (the paper's networks: h_sur, h_env, h_ori),
+        ``"MlpPolicy"`` (h_ori only) or an :class:`MQLCPolicy` subclass
+    :param env: the multi-agent env (``MultiDiscrete([5] * N)`` actions, ``Box(N, V, F)``
+        observations, ``info["agent_rewards"]``), a VecEnv of them, or a registered env id
+    :param learning_rate: lr_ind, the individual network's learning rate (float or schedule)
+    :param global_learning_rate: lr_glo, the global network's learning rate (float or schedule)
+    :param buffer_size: joint transitions kept in the replay buffer
+    :param learning_starts: joint steps of random actions before learning starts
+    :param batch_size: joint transitions per gradient step (each gives N agent transitions)
+    :param tau: soft update coefficient of the targets (1: hard update)
+    :param gamma: discount factor
+    :param train_freq: update the model every ``train_freq`` steps (or ``(n, "episode")``)
+    :param gradient_steps: gradient steps per update (-1: as many as env steps collected)
+    :param replay_buffer_class: replay buffer class (default :class:`JointReplayBuffer`); it must
+        provide ``agent_rewards`` in its samples
+    :param replay_buffer_kwargs: its kwargs
+    :param optimize_memory_usage: SB3's memory-efficient replay buffer
+    :param target_update_interval: update both target networks every this many env steps
+    :param exploration: ``"epsilon"`` (SB3's linear epsilon schedule, per agent) or
+        ``"boltzmann"`` (proposals sampled from softmax(Q / T), T decaying linearly)
+    :param exploration_fraction: fraction of the training over which epsilon / T decay
+    :param exploration_initial_eps: initial epsilon
+    :param exploration_final_eps: final epsilon
+    :param boltzmann_initial_temperature: initial Boltzmann temperature
+    :param boltzmann_final_temperature: final Boltzmann temperature
+    :param max_grad_norm: gradient clipping (per network)
+    :param reg_coef: lambda, the weight of the consistency regulariser L_reg (Eq. 12)
+    :param agent_weights: k_i of Eq. 11: ``None`` (all 1: R is a sum), a float for all, or N floats
+    :param arbitration: ``"priority"`` (MQLC), ``"individual"`` (QCOMBO: no global decision) or
+        ``"global"`` (argmax of the global Q over all joint actions)
+    :param top_n: actions a low-priority agent proposes
+    :param urgency_threshold: epsilon of Eq. 13 (urgency above it -> high priority)
+    :param speed_variance_weight: alpha of Eq. 14
+    :param urgency_kwargs: other :class:`~sb3_mqlc.common.urgency.UrgencyConfig` scales
+    :param max_joint_actions: bound on the global head's size (``ValueError`` above it)
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard log folder
+    :param policy_kwargs: kwargs of the policy (extractors, net_arch, optimiser)
+    :param verbose: 0, 1 or 2
+    :param seed: random seed
+    :param device: ``"cpu"``, ``"cuda"`` or ``"auto"``
+    :param _init_setup_model: build the networks now
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MultiAgentHighway": MultiAgentHighwayPolicy,
+        "MlpPolicy": MlpPolicy,
+    }
+    policy: MQLCPolicy
+    replay_buffer: JointReplayBuffer
+    exploration_schedule: Schedule
+    global_lr_schedule: Schedule
+
+    def __init__(
+        self,
+        policy: str | type[MQLCPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 5e-4,
+        global_learning_rate: float | Schedule = 5e-3,
+        buffer_size: int = 15_000,
+        learning_starts: int = 100,
+        batch_size: int = 32,
+        tau: float = 1.0,
+        gamma: float = 0.8,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        target_update_interval: int = 50,
+        exploration: str = "epsilon",
+        exploration_fraction: float = 0.3,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        boltzmann_initial_temperature: float = 1.0,
+        boltzmann_final_temperature: float = 0.01,
+        max_grad_norm: float = 10.0,
+        reg_coef: float = 0.3,
+        agent_weights: float | Sequence[float] | None = None,
+        arbitration: str = "priority",
+        top_n: int = 2,
+        urgency_threshold: float = 1.0,
+        speed_variance_weight: float = 2.0,
+        urgency_kwargs: dict[str, Any] | None = None,
+        max_joint_actions: int = MAX_JOINT_ACTIONS,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if arbitration not in ARBITRATION_MODES:
+            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+        if exploration not in EXPLORATION_RULES:
+            raise ValueError(f"exploration must be one of {EXPLORATION_RULES}, got {exploration!r}")
+        if reg_coef < 0:
+            raise ValueError(f"reg_coef (lambda) must be >= 0, got {reg_coef!r}")
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=None,
+            replay_buffer_class=replay_buffer_class or JointReplayBuffer,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=None,  # checked below, with ValueError / TypeError
+            support_multi_env=True,
+        )
+        self.max_joint_actions = int(max_joint_actions)
+        if self.action_space is not None:
+            self.n_agents, self.n_actions = check_joint_spaces(
+                self.observation_space, self.action_space, self.max_joint_actions
+            )
+        self.global_learning_rate = global_learning_rate
+        self.target_update_interval = target_update_interval
+        self.exploration = exploration
+        self.exploration_fraction = exploration_fraction
+        self.exploration_initial_eps = exploration_initial_eps
+        self.exploration_final_eps = exploration_final_eps
+        self.boltzmann_initial_temperature = boltzmann_initial_temperature
+        self.boltzmann_final_temperature = boltzmann_final_temperature
+        self.max_grad_norm = max_grad_norm
+        self.reg_coef = float(reg_coef)
+        self.agent_weights = agent_weights
+        self.arbitration = arbitration
+        self.top_n = int(top_n)
+        self.urgency_threshold = float(urgency_threshold)
+        self.speed_variance_weight = float(speed_variance_weight)
+        self.urgency_kwargs = dict(urgency_kwargs or {})
+        self._n_calls = 0
+        self.exploration_rate = 0.0  # epsilon, or the Boltzmann temperature
+        if _init_setup_model:
+            self._setup_model()
+
+    # --- setup -----------------------------------------------------------------------------------
+    def _policy_arbitration_kwargs(self) -> dict[str, Any]:
+        return dict(
+            arbitration=self.arbitration,
+            top_n=self.top_n,
+            urgency_threshold=self.urgency_threshold,
+            urgency_kwargs={**self.urgency_kwargs, "speed_variance_weight": self.speed_variance_weight},
+            max_joint_actions=self.max_joint_actions,
+        )
+
+    def _setup_model(self) -> None:
+        self.n_agents, self.n_actions = check_joint_spaces(
+            self.observation_space, self.action_space, self.max_joint_actions
+        )
+        UrgencyConfig(**self._policy_arbitration_kwargs()["urgency_kwargs"])  # validate early
+        user_policy_kwargs = self.policy_kwargs
+        # the algorithm's arbitration settings win over policy_kwargs; policy_kwargs stay as given
+        self.policy_kwargs = {**user_policy_kwargs, **self._policy_arbitration_kwargs()}
+        try:
+            super()._setup_model()
+        finally:
+            self.policy_kwargs = user_policy_kwargs
+        self._create_aliases()
+        self.batch_norm_stats = get_parameters_by_name(self.individual_q, ["running_"])
+        self.batch_norm_stats_target = get_parameters_by_name(self.individual_q_target, ["running_"])
+        self.global_batch_norm_stats = get_parameters_by_name(self.global_q, ["running_"])
+        self.global_batch_norm_stats_target = get_parameters_by_name(self.global_q_target, ["running_"])
+        self.global_lr_schedule = FloatSchedule(self.global_learning_rate)
+        update_learning_rate(self.policy.global_optimizer, self.global_lr_schedule(1.0))
+        if self.exploration == "epsilon":
+            start, end = self.exploration_initial_eps, self.exploration_final_eps
+        else:
+            start, end = self.boltzmann_initial_temperature, self.boltzmann_final_temperature
+        self.exploration_schedule = LinearSchedule(start, end, self.exploration_fraction)
+        self._k = self._agent_weight_tensor()
+        if self.n_envs > 1 and self.n_envs > self.target_update_interval:
+            warnings.warn(
+                f"n_envs={self.n_envs} > target_update_interval={self.target_update_interval}: the targets "
+                "will be updated after every env.step() call",
+                stacklevel=2,
+            )
+
+    def _agent_weight_tensor(self) -> th.Tensor:
+        weights = self.agent_weights
+        if weights is None:
+            values = np.ones(self.n_agents)
+        elif np.isscalar(weights):
+            values = np.full(self.n_agents, float(weights))  # type: ignore[arg-type]
+        else:
+            values = np.asarray(weights, dtype=np.float64).reshape(-1)
+            if values.shape != (self.n_agents,):
+                raise ValueError(
+                    f"agent_weights must be a float or {self.n_agents} floats (one per agent), got {weights!r}"
+                )
+        return th.as_tensor(values, dtype=th.float32, device=self.device)
+
+    def _create_aliases(self) -> None:
+        self.individual_q = self.policy.individual_q
+        self.individual_q_target = self.policy.individual_q_target
+        self.global_q = self.policy.global_q
+        self.global_q_target = self.policy.global_q_target
+
+    # --- collection ------------------------------------------------------------------------------
+    def _on_step(self) -> None:
+        """Target updates every ``target_update_interval`` env steps; exploration schedule."""
+        self._n_calls += 1
+        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            polyak_update(self.individual_q.parameters(), self.individual_q_target.parameters(), self.tau)
+            polyak_update(self.global_q.parameters(), self.global_q_target.parameters(), self.tau)
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+            polyak_update(self.global_batch_norm_stats, self.global_batch_norm_stats_target, 1.0)
+        self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
+        self._set_policy_exploration()
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def _set_policy_exploration(self) -> None:
+        if self.exploration == "epsilon":
+            self.policy.exploration_rate, self.policy.temperature = self.exploration_rate, None
+        else:
+            self.policy.exploration_rate, self.policy.temperature = 0.0, self.exploration_rate
+
+    def _sample_action(
+        self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        if self.num_timesteps >= learning_starts:
+            self._set_policy_exploration()
+        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        self._record_urgency(self._last_obs)
+        return action, buffer_action
+
+    def _record_urgency(self, obs: np.ndarray | None) -> None:
+        if obs is None:
+            return
+        values = urgency(np.asarray(obs, dtype=np.float32), self.policy.urgency_config)
+        self.logger.record_mean("rollout/urgency_mean", float(np.mean(values)))
+        self.logger.record_mean(
+            "rollout/high_priority_fraction", float(np.mean(values > self.policy.urgency_threshold))
+        )
+
+    # --- training --------------------------------------------------------------------------------
+    def compute_losses(self, data: JointReplayBufferSamples) -> dict[str, th.Tensor]:
+        """The three losses (Eq. 6-12) on one batch of joint transitions.
+
+        - ``loss_ind``: ``mean_{b,i} (r_i + gamma (1 - d) max_a Q̂_theta(o'_i, a) - Q_theta(o_i, a_i))^2``
+        - ``loss_glo``: ``mean_b (R + gamma (1 - d) Q̂_omega(s', a') - Q_omega(s, a))^2`` with
+          ``a'_i = argmax_a Q̂_theta(o'_i, a)`` (Eq. 10: the greedy individual joint action)
+        - ``loss_reg``: ``mean_b (Q_omega(s, a) - sum_i k_i Q_theta(o_i, a_i))^2`` (Eq. 11), with
+          gradient into both networks
+        - ``loss``: ``loss_glo + loss_ind + reg_coef * loss_reg`` (Eq. 12)
+        """
+        actions = data.actions.long()  # (B, N)
+        dones = data.dones.reshape(-1, 1)  # (B, 1)
+        agent_rewards = data.agent_rewards
+        if agent_rewards is None:
+            raise ValueError("the replay buffer must provide agent_rewards (use JointReplayBuffer)")
+        with th.no_grad():
+            next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
+            next_ind_max, next_greedy = next_ind.max(dim=-1)
+            target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
+            next_glo = self.global_q_target(data.next_observations)  # (B, A^N)
+            next_glo = next_glo.gather(1, joint_index(next_greedy, self.n_actions).unsqueeze(1))
+            target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
+        ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
+        ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
+        glo_taken = self.global_q(data.observations).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+        loss_ind = F.mse_loss(ind_taken, target_ind)
+        loss_glo = F.mse_loss(glo_taken, target_glo)
+        weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)
+        loss_reg = F.mse_loss(glo_taken, weighted_sum)
+        loss = loss_glo + loss_ind + self.reg_coef * loss_reg
+        return {"loss": loss, "loss_ind": loss_ind, "loss_glo": loss_glo, "loss_reg": loss_reg}
+
+    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        global_lr = self.global_lr_schedule(self._current_progress_remaining)
+        update_learning_rate(self.policy.global_optimizer, global_lr)
+        self.logger.record("train/global_learning_rate", global_lr)
+        logs: dict[str, list[float]] = {"loss": [], "loss_ind": [], "loss_glo": [], "loss_reg": []}
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[arg-type]
+            losses = self.compute_losses(data)  # type: ignore[arg-type]
+            self.policy.optimizer.zero_grad()
+            self.policy.global_optimizer.zero_grad()
+            losses["loss"].backward()
+            th.nn.utils.clip_grad_norm_(self.individual_q.parameters(), self.max_grad_norm)
+            th.nn.utils.clip_grad_norm_(self.global_q.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+            self.policy.global_optimizer.step()
+            for key, value in losses.items():
+                logs[key].append(value.item())
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", float(np.mean(values)))
+
+    # --- API -------------------------------------------------------------------------------------
+    def learn(
+        self: SelfMQLC,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "MQLC",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMQLC:
+        """Train for ``total_timesteps`` joint env steps (summed over the parallel envs)."""
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def set_arbitration(self, arbitration: str) -> None:
+        """Switch the arbitration mode of a trained model (e.g. to evaluate an ablation)."""
+        if arbitration not in ARBITRATION_MODES:
+            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+        self.arbitration = self.policy.arbitration = arbitration
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),
+            "individual_q",
+            "individual_q_target",
+            "global_q",
+            "global_q_target",
+            "_k",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "policy.optimizer", "policy.global_optimizer"], []
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfMQLC],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfMQLC:
+        """SB3's ``load``, plus a ``ValueError`` naming both agent counts when ``env`` has another N."""
+        if env is not None:
+            if isinstance(path, io.BufferedIOBase):
+                start = path.tell()
+            data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+            if isinstance(path, io.BufferedIOBase):
+                path.seek(start)
+            saved_space = data.get("action_space") if data else None
+            env_space = env.action_space if not isinstance(env, str) else None
+            if isinstance(saved_space, spaces.MultiDiscrete) and isinstance(env_space, spaces.MultiDiscrete):
+                saved_n, env_n = len(saved_space.nvec), len(env_space.nvec)
+                if saved_n != env_n:
+                    raise ValueError(
+                        f"the saved model controls {saved_n} agents but the env has {env_n} agents; "
+                        f"load it with an env of {saved_n} controlled vehicles (or train a new model)"
+                    )
+        return super().load(
+            path, env=env, device=device, custom_objects=custom_objects,
+            print_system_info=print_system_info, force_reset=force_reset, **kwargs,
+        )
