@@ -84,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, default=0)
 
     add_predictor_parser(sub)  # sb3-mqlc predictor collect | train | evaluate (sb3_mqlc.intent.cli)
+    from sb3_mqlc.experiments.commands import add_experiment_parsers  # compare ablate sweep predictors urgency record
+    add_experiment_parsers(sub)
+    from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
+    add_tune_parser(sub)
     return parser
 
 

@@ -1,5 +1,39 @@
-"""Baselines of the paper's Table 5, as thin SB3 subclasses and factories."""
+"""Baselines of the paper's Table 5, as thin SB3 subclasses and factories.
 
+Random (:class:`RandomAgent`), DQN (:func:`make_dqn`), Double DQN (:class:`DoubleDQN`), D3QN
+(:class:`D3QN`, dueling Double DQN on the joint state), DDPG (:class:`ArgmaxDDPG`, argmax adapter).
+QCOMBO and MQLC live in :mod:`sb3_mqlc.mqlc`. DDPG-MBE is not implemented (docs/results.md).
+"""
+
+from sb3_mqlc.baselines.d3qn import (
+    BGAP_DUELING_ARCH,
+    D3QN,
+    DuelingDQNPolicy,
+    DuelingQNetwork,
+    JointActionVecEnv,
+    make_d3qn,
+)
+from sb3_mqlc.baselines.ddpg import DDPG_KWARGS, ArgmaxActionVecEnv, ArgmaxDDPG, make_ddpg, vector_to_action
+from sb3_mqlc.baselines.double_dqn import DoubleDQN, double_q_target, make_double_dqn
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS, make_dqn
+from sb3_mqlc.baselines.random_agent import RandomAgent
 
-__all__ = ["BGAP_DQN_KWARGS", "make_dqn"]
+__all__ = [
+    "BGAP_DQN_KWARGS",
+    "BGAP_DUELING_ARCH",
+    "D3QN",
+    "DDPG_KWARGS",
+    "ArgmaxActionVecEnv",
+    "ArgmaxDDPG",
+    "DoubleDQN",
+    "DuelingDQNPolicy",
+    "DuelingQNetwork",
+    "JointActionVecEnv",
+    "RandomAgent",
+    "double_q_target",
+    "make_d3qn",
+    "make_ddpg",
+    "make_double_dqn",
+    "make_dqn",
+    "vector_to_action",
+]

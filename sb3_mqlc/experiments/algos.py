@@ -1,16 +1,28 @@
 """Algorithms the experiments and the CLI can train, keyed by name.
 
 Every entry builds a model on a VecEnv of *joint* envs and trains it for a budget counted in joint
-env steps, so all algorithms see the same amount of simulation.
+env steps, so all algorithms see the same amount of simulation. Factories are lazy: importing this
+module imports no algorithm package.
+
+| name | row of the paper | model | view of the env |
+|---|---|---|---|
+| ``random`` | Random | :class:`~sb3_mqlc.baselines.RandomAgent` | joint |
+| ``ddpg`` | DDPG | :class:`~sb3_mqlc.baselines.ArgmaxDDPG` | per agent, argmax of a 5-vector |
+| ``dqn`` | DQN | SB3 ``DQN`` | per agent (AgentVecEnv) |
+| ``double-dqn`` | Double DQN | :class:`~sb3_mqlc.baselines.DoubleDQN` | per agent |
+| ``d3qn`` | D3QN | :class:`~sb3_mqlc.baselines.D3QN` | joint state, ``Discrete(5**N)`` |
+| ``qcombo`` | QCOMBO | :class:`~sb3_mqlc.mqlc.QCOMBO` | joint |
+| ``mqlc`` | MQLC | :class:`~sb3_mqlc.mqlc.MQLC` + intention ``gcn_gru`` | joint |
+| ``mqlc-no-intention`` ... | Table 8 ablations | MQLC with one switch turned | joint |
+| ``mqlc-lstm``, ``mqlc-cv`` | Table 9 | MQLC with the LSTM / constant-velocity predictor | joint |
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mqlc.baselines.dqn import make_dqn
@@ -23,26 +35,106 @@ class AlgoSpec:
     :param build: ``(joint_venv, seed, hyperparams) -> model``
     :param agent_steps_per_joint_step: ``True`` if the model counts one timestep per agent
         (parameter sharing through AgentVecEnv), ``False`` if one per joint env step
-    :param model_class: the SB3 class whose ``load`` restores a saved model
+    :param model_class: the class whose ``load`` restores a saved model
+    :param env_config: env config overrides this algorithm needs (e.g. MQLC's ``intention``),
+        merged over the user's ``config``
+    :param trainable: ``False`` for policies with nothing to learn (Random)
+    :param label: the row name in tables and figures
     """
 
-    build: Callable[[VecEnv, int, dict[str, Any]], BaseAlgorithm]
+    build: Callable[[VecEnv, int, dict[str, Any]], Any]
     agent_steps_per_joint_step: bool
-    model_class: type[BaseAlgorithm]
+    model_class: type
+    env_config: dict[str, Any] = field(default_factory=dict)
+    trainable: bool = True
+    label: str = ""
 
     def timesteps(self, joint_steps: int, n_agents: int) -> int:
         """SB3 ``total_timesteps`` for a budget of ``joint_steps`` joint env steps."""
         return joint_steps * n_agents if self.agent_steps_per_joint_step else joint_steps
 
+    def make_env_config(self, config: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The env config for this algorithm: ``config`` with :attr:`env_config` on top."""
+        return {**(config or {}), **self.env_config}
+
+
+def _random_spec() -> AlgoSpec:
+    from sb3_mqlc.baselines.random_agent import RandomAgent
+
+    return AlgoSpec(lambda venv, seed, hp: RandomAgent.from_env(venv, seed=seed), False, RandomAgent,
+                    trainable=False, label="Random")
+
 
 def _dqn_spec() -> AlgoSpec:
     from stable_baselines3 import DQN
 
-    return AlgoSpec(lambda venv, seed, hp: make_dqn(venv, seed=seed, **hp), True, DQN)
+    return AlgoSpec(lambda venv, seed, hp: make_dqn(venv, seed=seed, **hp), True, DQN, label="DQN")
 
 
-ALGOS: dict[str, Callable[[], AlgoSpec]] = {"dqn": _dqn_spec}
-"""Lazy factories of every trainable algorithm, keyed by the name the CLI uses."""
+def _double_dqn_spec() -> AlgoSpec:
+    from sb3_mqlc.baselines.double_dqn import DoubleDQN, make_double_dqn
+
+    return AlgoSpec(lambda venv, seed, hp: make_double_dqn(venv, seed=seed, **hp), True, DoubleDQN,
+                    label="Double DQN")
+
+
+def _d3qn_spec() -> AlgoSpec:
+    from sb3_mqlc.baselines.d3qn import D3QN, make_d3qn
+
+    return AlgoSpec(lambda venv, seed, hp: make_d3qn(venv, seed=seed, **hp), False, D3QN, label="D3QN")
+
+
+def _ddpg_spec() -> AlgoSpec:
+    from sb3_mqlc.baselines.ddpg import ArgmaxDDPG, make_ddpg
+
+    return AlgoSpec(lambda venv, seed, hp: make_ddpg(venv, seed=seed, **hp), True, ArgmaxDDPG, label="DDPG")
+
+
+def _mqlc_family(label: str, algo: str = "mqlc", intention: str | None = "gcn_gru",
+                 **defaults: Any) -> Callable[[], AlgoSpec]:
+    """A lazy spec of MQLC (or QCOMBO) with some switches set; ``hyperparams`` override them."""
+
+    def factory() -> AlgoSpec:
+        from sb3_mqlc.mqlc import MQLC, QCOMBO
+
+        cls = QCOMBO if algo == "qcombo" else MQLC
+        switches = dict(defaults)
+        policy = switches.pop("policy", "MlpPolicy" if algo == "qcombo" else "MultiAgentHighway")
+
+        def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
+            kwargs = {**switches, **hp}
+            return cls(kwargs.pop("policy", policy), venv, seed=seed, **kwargs)
+
+        env_config = {} if intention is None else {"intention": intention}
+        return AlgoSpec(build, False, cls, env_config=env_config, label=label)
+
+    return factory
+
+
+ALGOS: dict[str, Callable[[], AlgoSpec]] = {
+    "random": _random_spec,
+    "ddpg": _ddpg_spec,
+    "dqn": _dqn_spec,
+    "double-dqn": _double_dqn_spec,
+    "d3qn": _d3qn_spec,
+    "qcombo": _mqlc_family("QCOMBO", algo="qcombo", intention=None),
+    "mqlc": _mqlc_family("MQLC"),
+    # Table 8 ablations: one switch each
+    "mqlc-no-intention": _mqlc_family("MQLC without intention", intention=None),
+    "mqlc-no-graph": _mqlc_family("MQLC without h_sur and h_env", policy="MlpPolicy"),
+    "mqlc-no-global": _mqlc_family("MQLC without global decision", arbitration="individual"),
+    "mqlc-no-priority": _mqlc_family("MQLC without decision priority", arbitration="global"),
+    # Table 9: the intention predictor
+    "mqlc-lstm": _mqlc_family("MQLC (LSTM predictor)", intention="lstm"),
+    "mqlc-cv": _mqlc_family("MQLC (constant-velocity predictor)", intention="constant_velocity"),
+}
+"""Lazy factories of every algorithm, keyed by the name the CLI uses."""
+
+COMPARISON_ALGOS = ("random", "ddpg", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
+"""Table 5's rows that are built (DDPG-MBE is not)."""
+
+ABLATION_ALGOS = ("mqlc", "mqlc-no-intention", "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority")
+"""Table 8's rows."""
 
 
 def get_algo(name: str) -> AlgoSpec:

@@ -39,8 +39,11 @@ def as_policy(model: Any, deterministic: bool = True) -> Policy:
 
     A model trained per agent (e.g. DQN through :class:`AgentVecEnv`) sees the ``(N, V, F)``
     observation as a batch of N agent observations and returns N actions; MQLC returns the joint
-    action directly. Both give ``(N,)``.
+    action directly. Both give ``(N,)``. A model whose ``predict`` speaks another action language
+    (D3QN's joint index, DDPG's 5-vectors) provides ``predict_joint_action(obs, deterministic)``.
     """
+    if hasattr(model, "predict_joint_action"):
+        return lambda obs: np.asarray(model.predict_joint_action(obs, deterministic=deterministic)).reshape(-1)
     if hasattr(model, "predict"):
         return lambda obs: np.asarray(model.predict(obs, deterministic=deterministic)[0]).reshape(-1)
     if callable(model):

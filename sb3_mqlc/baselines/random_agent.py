@@ -1,0 +1,53 @@
+"""The Random baseline (Table 5's first row): uniformly random actions for every agent.
+
+:class:`RandomAgent` has the small part of SB3's model interface the experiments use (``learn``
+is a no-op, ``predict``, ``save`` / ``load``), so the runner treats it like any other row.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+class RandomAgent:
+    """Uniformly random joint actions, ``(N,)`` from a ``(N, V, F)`` observation (seeded).
+
+    :param n_agents: N, the number of controlled vehicles
+    :param n_actions: actions per agent (5)
+    :param seed: seed of the action RNG
+    """
+
+    def __init__(self, n_agents: int, n_actions: int = 5, seed: int = 0) -> None:
+        if n_agents < 1 or n_actions < 1:
+            raise ValueError(f"n_agents and n_actions must be >= 1, got {n_agents}, {n_actions}")
+        self.n_agents, self.n_actions, self.seed = int(n_agents), int(n_actions), int(seed)
+        self.rng = np.random.default_rng(seed)
+        self.num_timesteps = 0
+
+    @classmethod
+    def from_env(cls, env: Any, seed: int = 0) -> RandomAgent:
+        """A RandomAgent for a joint env or VecEnv (``MultiDiscrete([A] * N)`` actions)."""
+        nvec = np.asarray(env.action_space.nvec)
+        return cls(int(nvec.size), int(nvec[0]), seed)
+
+    def learn(self, total_timesteps: int = 0, callback: Any = None, **_: Any) -> RandomAgent:
+        """Nothing to learn; returns self."""
+        return self
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """Random actions, ``(N,)`` for one joint observation, ``(B, N)`` for a batch."""
+        obs = np.asarray(observation)
+        batch = obs.shape[:-3] if obs.ndim >= 3 else ()
+        return self.rng.integers(0, self.n_actions, size=(*batch, self.n_agents)), None
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps({"n_agents": self.n_agents, "n_actions": self.n_actions, "seed": self.seed}))
+
+    @classmethod
+    def load(cls, path: str | Path, **_: Any) -> RandomAgent:
+        return cls(**json.loads(Path(path).read_text()))

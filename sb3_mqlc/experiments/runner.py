@@ -1,0 +1,404 @@
+"""The comparison runner behind ``sb3-mqlc compare | ablate | sweep | predictors``.
+
+One *run* = one algorithm (with its hyperparameters and env options) x one training seed, trained
+for a budget counted in **joint env steps** (the same simulation for every algorithm, whatever
+SB3 counts), evaluated periodically during training (the training curve) and finally with the
+deterministic policy on fixed evaluation seeds disjoint from the training seeds
+(:mod:`sb3_mqlc.experiments.protocol`).
+
+Each run writes ``OUT/runs/<row>/seed<k>/result.json`` when it finishes; a run whose result file
+exists (with the same settings) is not redone, so an interrupted experiment resumes where it
+stopped and several ``--workers`` processes share the list of runs. After all runs, the
+experiment folder gets:
+
+- ``episodes.csv``: every final evaluation episode (row, algo, training seed, episode seed,
+  length, speed, reward, crashed);
+- ``curves.csv``: every periodic evaluation (row, seed, joint step, mean length / speed / reward);
+- ``table.md``: Table 5's layout, Length / Speed / Reward as mean and 95 % CI over training seeds
+  (Student t on the per-seed means), the command and settings above it;
+- ``curves.png``: mean reward over the training seeds with a min-max band, one line per row.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import re
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_mqlc.experiments.algos import get_algo
+from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
+
+CURVE_SEED_OFFSET = EVAL_SEED_OFFSET + 500_000
+"""Seeds of the periodic (training-curve) evaluations: disjoint from training and final seeds."""
+
+RESULT_FILE = "result.json"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run.
+
+    :param algo: a name of :data:`~sb3_mqlc.experiments.algos.ALGOS`
+    :param seed: training seed (env seeds ``seed * 1000 + k``, model seed ``seed``)
+    :param scenario: ``sparse`` | ``normal`` | ``dense``
+    :param joint_steps: training budget in joint env steps
+    :param eval_episodes: final evaluation episodes (seeds ``eval_seeds(eval_episodes)``)
+    :param n_envs: parallel joint envs for training (DummyVecEnv)
+    :param eval_points: periodic evaluations during training (at 0, T/k, ..., (k-1)T/k; the final
+        evaluation is the curve's last point, at T)
+    :param curve_episodes: episodes of each periodic evaluation
+    :param config: env config overrides (the algorithm's own, e.g. MQLC's intention, go on top)
+    :param env_overrides: env config applied last (e.g. the predictor comparison's ``intention``)
+    :param hyperparams: keyword arguments of the algorithm
+    :param label: the row name (defaults to the algorithm's)
+    """
+
+    algo: str
+    seed: int
+    scenario: str = "normal"
+    joint_steps: int = 1000
+    eval_episodes: int = 20
+    n_envs: int = 1
+    eval_points: int = 5
+    curve_episodes: int = 3
+    config: dict[str, Any] = field(default_factory=dict)
+    env_overrides: dict[str, Any] = field(default_factory=dict)
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    label: str = ""
+
+    def __hash__(self) -> int:
+        return hash(json.dumps(self.settings(), sort_keys=True))
+
+    @property
+    def row(self) -> str:
+        return self.label or get_algo(self.algo).label or self.algo
+
+    def env_config(self) -> dict[str, Any]:
+        return {**get_algo(self.algo).make_env_config(self.config), **self.env_overrides}
+
+    def run_dir(self, out: str | Path) -> Path:
+        return Path(out) / "runs" / slugify(self.row) / f"seed{self.seed}"
+
+    def settings(self) -> dict[str, Any]:
+        """What must match for a finished result to be reused."""
+        return json.loads(json.dumps(asdict(self), sort_keys=True))
+
+
+def slugify(text: str) -> str:
+    """A folder name for a row label."""
+    return re.sub(r"[^A-Za-z0-9.=+-]+", "_", text).strip("_").lower() or "run"
+
+
+def load_result(spec: RunSpec, out: str | Path) -> dict[str, Any] | None:
+    """The finished result of ``spec`` under ``out``, or None; ``ValueError`` if it was made differently."""
+    path = spec.run_dir(out) / RESULT_FILE
+    if not path.exists():
+        return None
+    result = json.loads(path.read_text())
+    if result["spec"] != spec.settings():
+        raise ValueError(
+            f"{path} was made with other settings ({result['spec']}) than requested ({spec.settings()}); "
+            "use another --out folder or delete that run"
+        )
+    return result
+
+
+# --------------------------------------------------------------------------------------------
+# one run
+# --------------------------------------------------------------------------------------------
+def _summary_point(joint_step: int, episodes: Sequence[EpisodeMetrics]) -> dict[str, float]:
+    return {
+        "joint_steps": int(joint_step),
+        "length": float(np.mean([e.length for e in episodes])),
+        "speed": float(np.mean([e.speed for e in episodes])),
+        "reward": float(np.mean([e.reward for e in episodes])),
+    }
+
+
+def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: list, position: int | None):
+    """An SB3 callback: periodic evaluation on fixed seeds (the curve) and a joint-step progress bar."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm.auto import tqdm
+
+    seeds = eval_seeds(spec.curve_episodes, offset=CURVE_SEED_OFFSET)
+    every = max(spec.joint_steps // max(spec.eval_points, 1), 1)
+
+    class CurveCallback(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.next_eval = 0
+            self.bar = tqdm(total=spec.joint_steps, desc=f"{spec.row[:28]} s{spec.seed}", unit="step",
+                            position=position, leave=position is None, dynamic_ncols=True,
+                            mininterval=1.0 if sys.stderr.isatty() else 30.0)
+            self._evaluate_if_due(0)
+
+        def _evaluate_if_due(self, joint: int) -> None:
+            if spec.eval_points > 0 and joint >= self.next_eval and self.next_eval < spec.joint_steps:
+                curve.append(_summary_point(joint, evaluate(self.model, eval_env, seeds)))
+                self.next_eval += every
+
+        def _on_step(self) -> bool:
+            joint = self.num_timesteps // steps_per_joint
+            self.bar.n = min(joint, spec.joint_steps)
+            self.bar.refresh() if sys.stderr.isatty() else self.bar.update(0)
+            self._evaluate_if_due(joint)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.n = spec.joint_steps
+            self.bar.close()
+
+    return CurveCallback()
+
+
+def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_model: bool = True) -> dict[str, Any]:
+    """Train and evaluate one run (or load it if it has finished before); returns its result."""
+    import gymnasium as gym
+    import torch
+
+    from sb3_mqlc.envs import make_joint_vec_env, register_envs
+
+    done = load_result(spec, out)
+    if done is not None:
+        return done
+    torch.set_num_threads(1)
+    register_envs()
+    algo = get_algo(spec.algo)
+    seed = check_training_seed(spec.seed)
+    env_config = spec.env_config()
+    run_dir = spec.run_dir(out)
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+    venv = make_joint_vec_env(spec.scenario, n_envs=spec.n_envs, seed=seed * 1000, config=env_config)
+    n_agents = int(venv.action_space.nvec.size)
+    eval_env = gym.make("MultiAgentHighway-v0", scenario=spec.scenario, config=env_config)
+    model = algo.build(venv, seed, dict(spec.hyperparams))
+    curve: list[dict[str, float]] = []
+    start = time.time()
+    if algo.trainable:
+        steps_per_joint = algo.timesteps(1, n_agents)
+        callback = _make_callback(eval_env, spec, steps_per_joint, curve, position)
+        model.learn(total_timesteps=algo.timesteps(spec.joint_steps, n_agents), callback=callback)
+    train_seconds = time.time() - start
+    start = time.time()
+    episodes = evaluate(model, eval_env, eval_seeds(spec.eval_episodes))
+    eval_seconds = time.time() - start
+    final = _summary_point(spec.joint_steps, episodes)
+    if not algo.trainable:  # nothing changes during "training": a flat curve
+        curve.append({**final, "joint_steps": 0})
+    curve.append(final)
+    if save_model and algo.trainable:
+        model.save(run_dir / "model.zip")
+    venv.close()
+    eval_env.close()
+    result = {
+        "spec": spec.settings(),
+        "row": spec.row,
+        "n_agents": n_agents,
+        "env_config": env_config,
+        "episodes": [e.as_dict() for e in episodes],
+        "curve": curve,
+        "train_seconds": train_seconds,
+        "eval_seconds": eval_seconds,
+        "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "torch_threads": torch.get_num_threads(),
+    }
+    tmp = run_dir / (RESULT_FILE + ".tmp")
+    tmp.write_text(json.dumps(result, indent=1))
+    os.replace(tmp, run_dir / RESULT_FILE)
+    return result
+
+
+def _worker(spec: RunSpec, out: str, position: int | None) -> tuple[RunSpec, dict[str, Any] | None, str | None]:
+    try:
+        return spec, run_one(spec, out, position=position), None
+    except Exception:  # noqa: BLE001 - one failed run must not stop the others
+        return spec, None, traceback.format_exc()
+
+
+# --------------------------------------------------------------------------------------------
+# an experiment: many runs, then the table, the CSVs and the figure
+# --------------------------------------------------------------------------------------------
+@dataclass
+class Experiment:
+    """A set of runs sharing an output folder.
+
+    :param title: heading of the Markdown table
+    :param command: the command line that made it (written above the table)
+    """
+
+    runs: list[RunSpec]
+    out: Path
+    title: str = "Comparison"
+    command: str = ""
+    results: dict[RunSpec, dict[str, Any]] = field(default_factory=dict)
+    failures: dict[RunSpec, str] = field(default_factory=dict)
+
+    def pending(self) -> list[RunSpec]:
+        return [spec for spec in self.runs if load_result(spec, self.out) is None]
+
+    def run(self, workers: int = 1) -> Experiment:
+        """Run every unfinished run (``workers`` processes), then write the outputs."""
+        from tqdm.auto import tqdm
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        todo = self.pending()
+        skipped = len(self.runs) - len(todo)
+        if skipped:
+            print(f"{skipped} of {len(self.runs)} runs already finished under {self.out}; skipping them")
+        overall = tqdm(total=len(todo), desc="runs", unit="run", position=0 if workers > 1 else None,
+                       disable=not todo, mininterval=1.0 if sys.stderr.isatty() else 30.0)
+        if workers <= 1:
+            for spec in todo:
+                self._collect(*_worker(spec, str(self.out), None))
+                overall.update()
+        else:
+            import multiprocessing
+
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                futures = [pool.submit(_worker, spec, str(self.out), 1 + i % workers) for i, spec in enumerate(todo)]
+                for future in as_completed(futures):
+                    self._collect(*future.result())
+                    overall.update()
+        overall.close()
+        for spec in self.runs:
+            if spec not in self.results and spec not in self.failures:
+                result = load_result(spec, self.out)
+                if result is not None:
+                    self.results[spec] = result
+        self.write_outputs()
+        for spec, error in self.failures.items():
+            print(f"run {spec.row} seed {spec.seed} failed:\n{error}", file=sys.stderr)
+        return self
+
+    def _collect(self, spec: RunSpec, result: dict[str, Any] | None, error: str | None) -> None:
+        if result is not None:
+            self.results[spec] = result
+        else:
+            self.failures[spec] = error or "unknown error"
+            (spec.run_dir(self.out)).mkdir(parents=True, exist_ok=True)
+            (spec.run_dir(self.out) / "error.txt").write_text(error or "")
+
+    # ---- outputs ------------------------------------------------------------------------
+    def rows(self) -> list[str]:
+        seen: list[str] = []
+        for spec in self.runs:
+            if spec.row not in seen:
+                seen.append(spec.row)
+        return seen
+
+    def write_outputs(self) -> None:
+        from sb3_mqlc.experiments.plots import plot_curves
+
+        write_episodes_csv(self.results, self.out / "episodes.csv")
+        write_curves_csv(self.results, self.out / "curves.csv")
+        (self.out / "table.md").write_text(self.markdown())
+        curves = {row: [r["curve"] for s, r in self.results.items() if s.row == row] for row in self.rows()}
+        curves = {row: c for row, c in curves.items() if c}
+        if curves:
+            plot_curves(curves, self.out / "curves.png", title=self.title)
+
+    def markdown(self) -> str:
+        """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds."""
+        lines = [f"### {self.title}", ""]
+        if self.command:
+            lines += ["```", self.command, "```", ""]
+        specs = list(self.results) or self.runs
+        if specs:
+            s = specs[0]
+            lines += [f"Scenario `{s.scenario}`, budget {s.joint_steps} joint env steps per run, "
+                      f"{s.eval_episodes} final evaluation episodes per seed (seeds {EVAL_SEED_OFFSET}+, deterministic "
+                      f"policy, every episode counted); mean ± 95 % CI over training seeds (t-interval on the "
+                      "per-seed means).", ""]
+        lines += ["| Method | Length | Speed | Reward | seeds | crash rate | train time / run |",
+                  "|---|---|---|---|---|---|---|"]
+        for row in self.rows():
+            results = [r for s, r in self.results.items() if s.row == row]
+            if not results:
+                failed = any(s.row == row for s in self.failures)
+                lines.append(f"| {row} | {'failed' if failed else 'not run'} | | | 0 | | |")
+                continue
+            cells = [format_ci(seed_means(results, metric)) for metric in ("length", "speed", "reward")]
+            crash = np.mean([e["crashed"] for r in results for e in r["episodes"]])
+            minutes = np.mean([r["train_seconds"] for r in results]) / 60
+            lines.append(f"| {row} | {' | '.join(cells)} | {len(results)} | {crash:.2f} | {minutes:.1f} min |")
+        return "\n".join(lines) + "\n"
+
+
+def seed_means(results: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
+    """Per training seed, the mean of ``metric`` over its final evaluation episodes."""
+    return np.array([np.mean([e[metric] for e in r["episodes"]]) for r in results], dtype=np.float64)
+
+
+_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+         12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042}
+
+
+def t_quantile(df: int) -> float:
+    """Student t 0.975 quantile (table; the next smaller tabulated df, 1.96 beyond 30)."""
+    if df > 30:
+        return 1.96
+    return _T975[max(k for k in _T975 if k <= df)]
+
+
+def mean_ci(values: Sequence[float]) -> tuple[float, float]:
+    """(mean, half-width of the 95 % t-interval); the half-width is nan for a single value."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size < 2:
+        return float(values.mean()), float("nan")
+    return float(values.mean()), float(t_quantile(values.size - 1) * values.std(ddof=1) / math.sqrt(values.size))
+
+
+def format_ci(values: Sequence[float]) -> str:
+    mean, half = mean_ci(values)
+    return f"{mean:.2f}" if math.isnan(half) else f"{mean:.2f} ± {half:.2f}"
+
+
+def write_episodes_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward",
+                         "crashed"])
+        for spec, result in results.items():
+            for e in result["episodes"]:
+                writer.writerow([spec.row, spec.algo, spec.scenario, spec.seed, e["seed"], e["length"],
+                                 f"{e['speed']:.4f}", f"{e['reward']:.4f}", int(e["crashed"])])
+
+
+def write_curves_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["row", "train_seed", "joint_steps", "length", "speed", "reward"])
+        for spec, result in results.items():
+            for p in result["curve"]:
+                writer.writerow([spec.row, spec.seed, p["joint_steps"], f"{p['length']:.3f}", f"{p['speed']:.3f}",
+                                 f"{p['reward']:.3f}"])
+
+
+def comparison(algos: Sequence[str], seeds: Sequence[int], *, labels: Sequence[str] | None = None,
+               hyperparams: Sequence[dict[str, Any]] | None = None,
+               env_overrides: Sequence[dict[str, Any]] | None = None, **common: Any) -> list[RunSpec]:
+    """The runs of ``algos`` (optionally with a label, hyperparams, env overrides each) x ``seeds``."""
+    runs = []
+    for i, algo in enumerate(algos):
+        get_algo(algo)  # fail early on an unknown name
+        for seed in seeds:
+            runs.append(RunSpec(
+                algo=algo, seed=int(seed), label=labels[i] if labels else "",
+                hyperparams=dict(hyperparams[i]) if hyperparams else {},
+                env_overrides=dict(env_overrides[i]) if env_overrides else {}, **common,
+            ))
+    return runs

@@ -1,0 +1,131 @@
+"""Each Table 5 baseline constructs, learns a few steps and acts on the joint env."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_mqlc.baselines import (
+    D3QN,
+    ArgmaxActionVecEnv,
+    ArgmaxDDPG,
+    DoubleDQN,
+    DuelingQNetwork,
+    JointActionVecEnv,
+    RandomAgent,
+    double_q_target,
+    vector_to_action,
+)
+from sb3_mqlc.envs import make_joint_vec_env
+from sb3_mqlc.envs.wrappers import AgentVecEnv
+from sb3_mqlc.experiments.algos import ALGOS, get_algo
+from sb3_mqlc.experiments.metrics import evaluate
+from tests.conftest import TINY
+
+SMALL = {"learning_starts": 10, "batch_size": 8, "buffer_size": 500}
+
+
+def _venv(n_envs: int = 1):
+    return make_joint_vec_env("sparse", n_envs=n_envs, seed=0, config=dict(TINY))
+
+
+@pytest.mark.parametrize("name", ["dqn", "double-dqn", "d3qn", "ddpg"])
+def test_each_baseline_learns_a_few_steps_and_evaluates(name, tmp_path):
+    spec = get_algo(name)
+    model = spec.build(_venv(), 0, dict(SMALL))
+    model.learn(total_timesteps=spec.timesteps(30, 2))
+    assert model.num_timesteps >= spec.timesteps(30, 2)
+    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=dict(TINY))
+    episodes = evaluate(model, env, seeds=[5])
+    assert 1 <= episodes[0].length <= 8
+    model.save(tmp_path / "m.zip")
+    loaded = spec.model_class.load(tmp_path / "m.zip", device="cpu")
+    obs, _ = env.reset(seed=3)
+    from sb3_mqlc.experiments.metrics import as_policy
+
+    assert np.array_equal(as_policy(model)(obs), as_policy(loaded)(obs))
+    assert as_policy(loaded)(obs).shape == (2,)
+
+
+def test_random_agent_is_seeded_and_shaped(tmp_path):
+    agent = RandomAgent(n_agents=3, seed=1)
+    obs = np.zeros((3, 5, 5), dtype=np.float32)
+    a = [agent.predict(obs)[0] for _ in range(4)]
+    b = [RandomAgent(3, seed=1).predict(obs)[0]]
+    assert a[0].shape == (3,) and np.array_equal(a[0], b[0])
+    assert agent.predict(np.zeros((2, 3, 5, 5)))[0].shape == (2, 3)
+    agent.save(tmp_path / "r.json")
+    assert RandomAgent.load(tmp_path / "r.json").n_agents == 3
+    assert get_algo("random").trainable is False
+
+
+def test_double_q_target_uses_online_argmax_and_target_value():
+    online = th.tensor([[1.0, 5.0, 2.0], [9.0, 0.0, 1.0]])
+    target = th.tensor([[10.0, -1.0, 30.0], [4.0, 8.0, 7.0]])
+    assert double_q_target(online, target).flatten().tolist() == [-1.0, 4.0]
+
+
+def test_dueling_network_is_bgap_architecture_and_mean_advantage_zero():
+    venv = JointActionVecEnv(_venv())
+    model = D3QN("DuelingMlpPolicy", venv, learning_starts=10, buffer_size=100)
+    q = model.q_net
+    assert isinstance(q, DuelingQNetwork) and isinstance(model.q_net_target, DuelingQNetwork)
+    linears = [m.out_features for m in q.q_net if isinstance(m, th.nn.Linear)]
+    assert linears == [256, 128]
+    assert [m.out_features for m in q.value_head if isinstance(m, th.nn.Linear)] == [128, 1]
+    assert [m.out_features for m in q.advantage_head if isinstance(m, th.nn.Linear)] == [128, 25]
+    obs = th.zeros((4, venv.observation_space.shape[0]))
+    hidden = q.q_net(obs)
+    values = q(obs)
+    assert th.allclose(values.mean(dim=1, keepdim=True), q.value_head(hidden), atol=1e-5)
+
+
+def test_joint_action_vec_env_decodes_the_joint_index():
+    venv = JointActionVecEnv(_venv())
+    assert venv.action_space.n == 25 and venv.observation_space.shape == (2 * 5 * 5,)
+    assert venv.decode(np.array([0, 7, 24])).tolist() == [[0, 0], [2, 1], [4, 4]]
+    obs = venv.reset()
+    assert obs.shape == (1, 50)
+    obs, rewards, dones, infos = venv.step(np.array([7]))
+    assert obs.shape == (1, 50) and rewards.shape == (1,)
+
+
+def test_ddpg_adapter_maps_vectors_to_their_argmax():
+    vectors = np.array([[0.9, -1, 0, 0, 0], [0, 0.2, 0.1, 0, 0], [-1, -1, 0.5, -1, -1],
+                        [0, 0, 0, 1, 0], [-0.5, -0.5, -0.5, -0.5, -0.1]])
+    assert vector_to_action(vectors).tolist() == [0, 1, 2, 3, 4]
+
+    class Recorder(AgentVecEnv):
+        def step_async(self, actions):
+            self.seen = np.asarray(actions).copy()
+            super().step_async(actions)
+
+    inner = Recorder(_venv())
+    venv = ArgmaxActionVecEnv(inner)
+    assert venv.action_space.shape == (5,)
+    venv.reset()
+    venv.step(vectors[[3, 4]])
+    assert inner.seen.tolist() == [3, 4]
+
+
+def test_ddpg_predict_joint_action_is_the_argmax_of_predict():
+    model = get_algo("ddpg").build(_venv(), 0, dict(SMALL))
+    assert isinstance(model, ArgmaxDDPG)
+    obs = np.random.default_rng(0).uniform(-1, 1, size=(2, 5, 5)).astype(np.float32)
+    vectors, _ = model.predict(obs, deterministic=True)
+    assert np.array_equal(model.predict_joint_action(obs), vectors.argmax(axis=-1))
+
+
+def test_double_dqn_is_a_dqn_subclass_on_agent_slots():
+    model = get_algo("double-dqn").build(_venv(), 0, dict(SMALL))
+    assert isinstance(model, DoubleDQN) and isinstance(model.get_env(), AgentVecEnv)
+
+
+def test_registry_has_every_table_row():
+    for name in ("random", "ddpg", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc", "mqlc-no-intention",
+                 "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority"):
+        assert name in ALGOS
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        get_algo("nope")

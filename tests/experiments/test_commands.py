@@ -1,0 +1,40 @@
+"""The experiment subcommands parse, run on a tiny scenario and write their outputs."""
+
+from __future__ import annotations
+
+import json
+
+from sb3_mqlc.baselines import RandomAgent
+from sb3_mqlc.cli import main
+from sb3_mqlc.experiments.record import record_episode, save_gif, save_strip
+
+TINY = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4})
+
+
+def test_compare_command_writes_the_experiment(tmp_path):
+    main(["compare", "--scenario", "sparse", "--algos", "random", "double-dqn", "--timesteps", "8",
+          "--seeds", "1", "--eval-episodes", "1", "--eval-points", "1", "--curve-episodes", "1",
+          "--config", TINY, "--out", str(tmp_path)])
+    assert (tmp_path / "table.md").exists() and (tmp_path / "curves.png").exists()
+    assert "Double DQN" in (tmp_path / "table.md").read_text()
+
+
+def test_sweep_labels_rows_by_value(tmp_path):
+    main(["sweep", "--algo", "dqn", "--param", "gamma", "--values", "0.5", "0.9", "--scenario", "sparse",
+          "--timesteps", "6", "--seeds", "1", "--eval-episodes", "1", "--eval-points", "0", "--config", TINY,
+          "--out", str(tmp_path)])
+    table = (tmp_path / "table.md").read_text()
+    assert "| gamma=0.5 |" in table and "| gamma=0.9 |" in table
+
+
+def test_record_draws_frames_and_writes_gif_and_strip(tmp_path):
+    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1,
+                                  config=json.loads(TINY), max_steps=3)
+    assert len(frames) == info["length"] + 1 and frames[0].ndim == 3
+    assert save_gif(frames, tmp_path / "e.gif").stat().st_size > 0
+    assert save_strip(frames, tmp_path / "e.png").stat().st_size > 0
+
+
+def test_record_command_random(tmp_path):
+    main(["record", "--algo", "random", "--scenario", "sparse", "--config", TINY, "--out", str(tmp_path / "r.gif")])
+    assert (tmp_path / "r.gif").exists() and (tmp_path / "r.png").exists()

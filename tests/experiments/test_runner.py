@@ -1,0 +1,73 @@
+"""The comparison runner on a tiny scenario: CSV, Markdown table, PNG; finished runs are skipped."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from sb3_mqlc.experiments import runner as runner_module
+from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
+from sb3_mqlc.experiments.runner import Experiment, RunSpec, comparison, format_ci, mean_ci
+
+TINY_RUNNER = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
+COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1,
+              config=TINY_RUNNER)
+SMALL_DQN = {"learning_starts": 4, "batch_size": 4, "buffer_size": 100}
+
+
+def test_runner_writes_csv_table_png_and_skips_finished_runs(tmp_path, monkeypatch):
+    runs = comparison(["random", "dqn"], seeds=[0], hyperparams=[{}, SMALL_DQN], **COMMON)
+    exp = Experiment(runs, tmp_path, title="tiny", command="sb3-mqlc compare ...").run()
+    assert not exp.failures
+    with open(tmp_path / "episodes.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 and {r["row"] for r in rows} == {"Random", "DQN"}
+    assert all(1 <= int(r["length"]) <= 4 for r in rows)
+    table = (tmp_path / "table.md").read_text()
+    assert "| Method | Length | Speed | Reward |" in table and "| DQN |" in table and "| Random |" in table
+    assert "sb3-mqlc compare ..." in table
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+    result = json.loads((runs[1].run_dir(tmp_path) / "result.json").read_text())
+    assert [p["joint_steps"] for p in result["curve"]] == [0, 6, 12]
+    assert (runs[1].run_dir(tmp_path) / "model.zip").exists()
+
+    def fail(*args, **kwargs):
+        raise AssertionError("a finished run was redone")
+
+    monkeypatch.setattr(runner_module, "run_one", fail)
+    again = Experiment(runs, tmp_path, title="tiny").run()
+    assert not again.failures and len(again.results) == 2
+    assert again.pending() == []
+
+
+def test_changed_settings_are_not_silently_reused(tmp_path):
+    spec = RunSpec(algo="random", seed=0, **COMMON)
+    Experiment([spec], tmp_path).run()
+    other = RunSpec(algo="random", seed=0, **{**COMMON, "eval_episodes": 3})
+    with pytest.raises(ValueError, match="other settings"):
+        Experiment([other], tmp_path).pending()
+
+
+def test_failed_run_is_reported_and_others_finish(tmp_path):
+    runs = [RunSpec(algo="random", seed=0, **COMMON),
+            RunSpec(algo="dqn", seed=0, hyperparams={"not_a_dqn_kwarg": 1}, **COMMON)]
+    exp = Experiment(runs, tmp_path).run()
+    assert len(exp.results) == 1 and len(exp.failures) == 1
+    assert "failed" in (tmp_path / "table.md").read_text()
+
+
+def test_confidence_interval_is_the_t_interval():
+    mean, half = mean_ci([1.0, 2.0, 3.0])
+    assert mean == pytest.approx(2.0)
+    assert half == pytest.approx(4.303 * 1.0 / np.sqrt(3))
+    assert format_ci([5.0]) == "5.00"
+
+
+def test_urgency_fractions_and_figure(tmp_path):
+    values = np.array([0.1, 0.2, 0.7, 1.2, 2.0])
+    fractions = urgency_fractions(values)
+    assert list(fractions.values()) == pytest.approx([0.4, 0.2, 0.2, 0.2])
+    assert plot_urgency(values, tmp_path / "u.png").stat().st_size > 1000
