@@ -3,9 +3,18 @@
 from pathlib import Path
 
 from sb3_mqlc.envs import ENV_ID, MultiAgentHighwayEnv, register_envs
+from sb3_mqlc.mqlc import MQLC, QCOMBO, MQLCPolicy, MultiAgentHighwayPolicy
 
 __version__ = (Path(__file__).parent / "version.txt").read_text().strip()
 
 register_envs()
 
-__all__ = ["ENV_ID", "MultiAgentHighwayEnv", "__version__"]
+__all__ = [
+    "ENV_ID",
+    "MQLC",
+    "QCOMBO",
+    "MQLCPolicy",
+    "MultiAgentHighwayPolicy",
+    "MultiAgentHighwayEnv",
+    "__version__",
+]
