@@ -43,6 +43,7 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="cpu")
+    train.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
     train.add_argument("--no-progress", action="store_true")
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
@@ -79,7 +80,7 @@ def run_predictor_command(args: argparse.Namespace) -> int:
         config = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                              weight_decay=args.weight_decay, val_fraction=args.val_fraction,
                              patience=args.patience, seed=args.seed, device=args.device,
-                             progress=not args.no_progress)
+                             progress=not args.no_progress, threads=args.threads)
         predictor, report = train_predictor(args.kind, data, config, **kwargs)
         meta = {"data": [str(p) for p in args.data], "samples": len(data), "train": report,
                 "command": "sb3-mqlc " + " ".join(sys.argv[1:]) if sys.argv else ""}
