@@ -7,6 +7,7 @@
     sb3-mqlc predictors --predictors gcn_gru lstm --out runs/predictors                      # Table 9
     sb3-mqlc urgency --scenario normal --steps 1000 --out docs/figures/urgency.png           # Figure 7
     sb3-mqlc record --algo mqlc --model runs/normal/runs/mqlc/seed0/model.zip --out ep.gif   # Figure 9
+    sb3-mqlc table runs/sparse runs/normal runs/dense                                         # Table 5
 
 Budgets (``--timesteps``) are joint env steps for every algorithm. Each subparser is added by its
 ``add_*_parser(subparsers)`` function; :func:`add_experiment_parsers` adds them all.
@@ -260,8 +261,26 @@ def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+# ---- table (Table 5 across scenarios) -------------------------------------------------------
+def cmd_table(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.runner import combined_table
+
+    text = combined_table(args.dirs)
+    if args.out:
+        Path(args.out).write_text(text)
+    print(text)
+
+
+def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("table", help="Table 5 side by side from several compare folders (one per scenario)")
+    p.add_argument("dirs", nargs="+", help="experiment folders written by compare")
+    p.add_argument("--out", help="write the Markdown table here too")
+    p.set_defaults(func=cmd_table)
+    return p
+
+
 def add_experiment_parsers(subparsers: Any) -> None:
-    """Add compare, ablate, sweep, predictors, urgency and record to ``sb3-mqlc``."""
+    """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
     for add in (add_compare_parser, add_ablate_parser, add_sweep_parser, add_predictors_parser,
-                add_urgency_parser, add_record_parser):
+                add_urgency_parser, add_record_parser, add_table_parser):
         add(subparsers)

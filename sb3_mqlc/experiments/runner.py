@@ -402,3 +402,38 @@ def comparison(algos: Sequence[str], seeds: Sequence[int], *, labels: Sequence[s
                 env_overrides=dict(env_overrides[i]) if env_overrides else {}, **common,
             ))
     return runs
+
+
+def load_experiment(out: str | Path) -> dict[RunSpec, dict[str, Any]]:
+    """Every finished run under an experiment folder, keyed by its :class:`RunSpec`."""
+    results = {}
+    for path in sorted(Path(out).glob(f"runs/*/seed*/{RESULT_FILE}")):
+        result = json.loads(path.read_text())
+        results[RunSpec(**result["spec"])] = result
+    return results
+
+
+def combined_table(folders: Sequence[str | Path], rows: Sequence[str] | None = None) -> str:
+    """Table 5's full layout: one Length / Speed / Reward column group per experiment folder (scenario).
+
+    :param rows: row order (default: the order of first appearance)
+    """
+    experiments = [(Path(f), load_experiment(f)) for f in folders]
+    order: list[str] = list(rows or [])
+    for _, results in experiments:
+        for spec in results:
+            if spec.row not in order:
+                order.append(spec.row)
+    names = []
+    for folder, results in experiments:
+        specs = list(results)
+        names.append(f"{specs[0].scenario} ({specs[0].joint_steps} steps)" if specs else folder.name)
+    head = "| Method | " + " | ".join(f"{n}: Length | Speed | Reward" for n in names) + " |"
+    lines = [head, "|---|" + "---|---|---|" * len(experiments)]
+    for row in order:
+        cells = []
+        for _, results in experiments:
+            rs = [r for s, r in results.items() if s.row == row]
+            cells += [format_ci(seed_means(rs, m)) if rs else "—" for m in ("length", "speed", "reward")]
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

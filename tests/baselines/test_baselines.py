@@ -129,3 +129,24 @@ def test_registry_has_every_table_row():
         assert name in ALGOS
     with pytest.raises(ValueError, match="unknown algorithm"):
         get_algo("nope")
+
+
+@pytest.mark.parametrize("name", ["qcombo", "mqlc-no-intention", "mqlc-no-priority"])
+def test_mqlc_family_builds_learns_and_evaluates(name):
+    spec = get_algo(name)
+    assert spec.model_class.__name__ in ("MQLC", "QCOMBO") and not spec.agent_steps_per_joint_step
+    model = spec.build(_venv(), 0, dict(SMALL))
+    model.learn(total_timesteps=spec.timesteps(20, 2))
+    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=dict(TINY))
+    episodes = evaluate(model, env, seeds=[5])
+    assert 1 <= episodes[0].length <= 8
+
+
+def test_mqlc_rows_set_their_switches():
+    assert get_algo("mqlc").env_config == {"intention": "gcn_gru"}
+    assert get_algo("qcombo").env_config == {} and get_algo("mqlc-no-intention").env_config == {}
+    assert get_algo("mqlc-lstm").make_env_config({"duration": 4}) == {"duration": 4, "intention": "lstm"}
+    model = get_algo("mqlc-no-global").build(_venv(), 0, dict(SMALL))
+    assert model.arbitration == "individual"
+    model = get_algo("mqlc-no-graph").build(_venv(), 0, {**SMALL, "arbitration": "global"})
+    assert model.arbitration == "global"

@@ -71,3 +71,12 @@ def test_urgency_fractions_and_figure(tmp_path):
     fractions = urgency_fractions(values)
     assert list(fractions.values()) == pytest.approx([0.4, 0.2, 0.2, 0.2])
     assert plot_urgency(values, tmp_path / "u.png").stat().st_size > 1000
+
+
+def test_combined_table_puts_scenarios_side_by_side(tmp_path):
+    from sb3_mqlc.experiments.runner import combined_table, load_experiment
+
+    Experiment([RunSpec(algo="random", seed=0, **COMMON), RunSpec(algo="random", seed=1, **COMMON)], tmp_path).run()
+    assert len(load_experiment(tmp_path)) == 2
+    table = combined_table([tmp_path, tmp_path])
+    assert table.count("Length") == 2 and "| Random |" in table and " ± " in table
