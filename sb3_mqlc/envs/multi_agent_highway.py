@@ -19,6 +19,7 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
+from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.scenarios import scenario_config
@@ -26,6 +27,9 @@ from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
 
 N_ACTIONS = 5
 """DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
+
+SIMULATIONS = ("fast", "reference")
+"""``config["simulation"]``: bit-identical fast code paths, or highway-env's own (docs/performance.md)."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
@@ -62,6 +66,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "very_aggressive_share": 0.5,
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
+                "simulation": "fast",  # "fast" (sb3_mqlc.envs.fast_sim) | "reference" (stock code paths)
                 "road_length": 10000.0,
                 "duration": 40,
                 "simulation_frequency": 15,
@@ -102,6 +107,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
             raise ValueError("simulation_frequency must be a multiple of policy_frequency, got "
                              f"{full['simulation_frequency']} and {full['policy_frequency']}")
         validate_intention(full["intention"])
+        if full["simulation"] not in SIMULATIONS:
+            raise ValueError(f"simulation must be one of {list(SIMULATIONS)}, got {full['simulation']!r}")
 
     def configure(self, config: dict) -> None:
         super().configure(config)
@@ -137,8 +144,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
         network = RoadNetwork.straight_road_network(
             self.config["lanes_count"], length=self.config["road_length"], speed_limit=self.config["speed_limit"]
         )
-        self.road = Road(network=network, np_random=self.np_random,
-                         record_history=self.config["show_trajectories"])
+        road_class = FastRoad if self.config["simulation"] == "fast" else Road
+        self.road = road_class(network=network, np_random=self.np_random,
+                               record_history=self.config["show_trajectories"])
 
     def _create_vehicles(self) -> None:
         """Stock highway-v0 placement; random initial speeds; a shuffled B-GAP driver mix."""
@@ -146,6 +154,10 @@ class MultiAgentHighwayEnv(HighwayEnv):
             self.config["vehicles_count"], self.config["aggressive_ratio"], self.config["very_aggressive_share"]
         )
         drivers = [drivers[i] for i in self.np_random.permutation(len(drivers))]
+        vehicle_class = self.action_type.vehicle_class
+        if self.config["simulation"] == "fast":  # same classes on bit-identical fast code paths
+            drivers = [fast_variant(d) for d in drivers]
+            vehicle_class = fast_vehicle_factory(vehicle_class)
         per_controlled = utils.near_split(self.config["vehicles_count"], num_bins=self.config["controlled_vehicles"])
         self.controlled_vehicles = []
         for others in per_controlled:
@@ -153,7 +165,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 self.road, speed=self._initial_speed(), lane_id=self.config["initial_lane_id"],
                 spacing=self.config["ego_spacing"],
             )
-            vehicle = self.action_type.vehicle_class(self.road, placed.position, placed.heading, placed.speed)
+            vehicle = vehicle_class(self.road, placed.position, placed.heading, placed.speed)
             self.controlled_vehicles.append(vehicle)
             self.road.vehicles.append(vehicle)
             for _ in range(others):

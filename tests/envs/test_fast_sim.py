@@ -1,0 +1,174 @@
+"""The fast simulation (sb3_mqlc.envs.fast_sim) reproduces the reference one bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from highway_env import utils
+from highway_env.road.lane import SineLane, StraightLane
+from highway_env.road.road import Road, RoadNetwork
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.controller import MDPVehicle
+
+from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv
+from sb3_mqlc.envs.behaviors import DRIVER_TYPES
+from sb3_mqlc.envs.fast_sim import (
+    FAST_DRIVER_TYPES,
+    PRIMITIVES,
+    FastMDPVehicle,
+    FastRoad,
+    _surely_apart,
+    _swept_box,
+    fast_variant,
+)
+
+
+def snapshot(env: MultiAgentHighwayEnv) -> dict:
+    vehicles = env.unwrapped.road.vehicles
+    return {
+        "position": np.array([v.position for v in vehicles]),
+        "heading": np.array([v.heading for v in vehicles], dtype=np.float64),
+        "speed": np.array([v.speed for v in vehicles], dtype=np.float64),
+        "lane": np.array([v.lane_index[2] for v in vehicles]),
+        "target_lane": np.array([v.target_lane_index[2] for v in vehicles]),
+        "crashed": np.array([v.crashed for v in vehicles]),
+    }
+
+
+def assert_same(ref: dict, fast: dict, where: str) -> None:
+    for key in ref:
+        assert np.array_equal(ref[key], fast[key]), f"{key} differs at {where}"
+
+
+def fixed_actions(seed: int, n: int, steps: int) -> np.ndarray:
+    """Mostly IDLE, with lane changes and speed changes, so episodes run a while."""
+    rng = np.random.default_rng(1000 + seed)
+    return np.where(rng.random((steps, n)) < 0.85, 1, rng.integers(0, 5, (steps, n)))
+
+
+def run_pair(scenario: str, seed: int, config: dict) -> int:
+    """Step reference and fast envs with the same actions; assert equality at every policy step."""
+    envs = [MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode})
+            for mode in ("reference", "fast")]
+    ref, fast = envs
+    assert isinstance(fast.road, FastRoad) and type(ref.road) is Road
+    obs_ref, _ = ref.reset(seed=seed)
+    obs_fast, _ = fast.reset(seed=seed)
+    assert np.array_equal(obs_ref, obs_fast)
+    assert_same(snapshot(ref), snapshot(fast), "reset")
+    n = ref.config["controlled_vehicles"]
+    steps = int(ref.config["duration"] * ref.config["policy_frequency"])
+    for t, action in enumerate(fixed_actions(seed, n, steps)):
+        o_r, r_r, term_r, trunc_r, info_r = ref.step(action)
+        o_f, r_f, term_f, trunc_f, info_f = fast.step(action)
+        where = f"{scenario} seed {seed} step {t + 1}"
+        assert_same(snapshot(ref), snapshot(fast), where)
+        assert np.array_equal(o_r, o_f), f"observation differs at {where}"
+        assert r_r == r_f and np.array_equal(info_r["agent_rewards"], info_f["agent_rewards"]), where
+        assert (term_r, trunc_r) == (term_f, trunc_f), where
+        for key in ("crashed", "speeds", "action_mask"):
+            assert np.array_equal(info_r[key], info_f[key]), f"info[{key!r}] differs at {where}"
+        if term_r or trunc_r:
+            return t + 1
+    return steps
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fast_matches_reference(scenario, seed):
+    run_pair(scenario, seed, {"duration": 12})
+
+
+def test_fast_matches_reference_edge_cases():
+    """A speed limit (IDM's target-speed clip), and a short road that everyone drives past."""
+    run_pair("normal", 5, {"duration": 15, "speed_limit": 30, "road_length": 250.0})
+
+
+def test_fast_matches_reference_all_aggressive():
+    run_pair("dense", 7, {"duration": 10, "aggressive_ratio": 1.0})
+
+
+def test_simulation_option():
+    assert MultiAgentHighwayEnv.default_config()["simulation"] == "fast"
+    with pytest.raises(ValueError, match="simulation"):
+        MultiAgentHighwayEnv("sparse", config={"simulation": "warp"})
+    env = MultiAgentHighwayEnv("sparse", config={"duration": 2})
+    env.reset(seed=0)
+    assert all(type(v) is FastMDPVehicle for v in env.controlled_vehicles)
+    humans = [v for v in env.road.vehicles if v not in env.controlled_vehicles]
+    assert all(type(v) in FAST_DRIVER_TYPES.values() for v in humans)
+    assert all(isinstance(v, tuple(DRIVER_TYPES.values())) for v in humans)
+    ref = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "reference"})
+    ref.reset(seed=0)
+    assert all(type(v) is MDPVehicle for v in ref.controlled_vehicles)
+
+
+def test_fast_driver_types_keep_parameters():
+    assert set(FAST_DRIVER_TYPES) == set(DRIVER_TYPES)
+    for key, cls in DRIVER_TYPES.items():
+        fast = FAST_DRIVER_TYPES[key]
+        assert issubclass(fast, cls) and fast_variant(cls) is fast and fast_variant(fast) is fast
+        for name in ("ACC_MAX", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "DISTANCE_WANTED", "TIME_WANTED",
+                     "DELTA", "POLITENESS", "LANE_CHANGE_MIN_ACC_GAIN", "LANE_CHANGE_MAX_BRAKING_IMPOSED",
+                     "LANE_CHANGE_DELAY", "MAX_SPEED"):
+            assert getattr(fast, name) == getattr(cls, name)
+    assert set(PRIMITIVES) >= {"sin", "cos", "tan", "arctan", "arcsin", "power", "square", "dot"}
+
+
+def random_scene(seed: int, count: int = 30) -> FastRoad:
+    rng = np.random.default_rng(seed)
+    road = FastRoad(RoadNetwork.straight_road_network(6, length=500.0, speed_limit=None),
+                    np_random=np.random.RandomState(seed))
+    for _ in range(count):
+        x = float(rng.uniform(-10, 520))
+        y = float(rng.choice([rng.uniform(-3, 23), 4.0 * rng.integers(0, 6), 2.0 + 4.0 * rng.integers(0, 5)]))
+        heading = float(rng.normal(0, 0.1))
+        v = fast_variant(IDMVehicle)(road, [x, y], heading, float(rng.uniform(0, 40)))
+        road.vehicles.append(v)
+    return road
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_neighbour_vehicles_match_stock(seed):
+    road = random_scene(seed)
+    road._members = road._lane_members()
+    lanes = [(road.network.graph["0"]["1"], i) for i in range(6)]
+    for v in road.vehicles:
+        for _, i in lanes:
+            index = ("0", "1", i)
+            assert road.neighbour_vehicles(v, index) == Road.neighbour_vehicles(road, v, index)
+        assert road.neighbour_vehicles(v) == Road.neighbour_vehicles(road, v)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_collision_filter_never_skips_a_stock_collision(seed):
+    """Pairs the filter calls apart are ones the stock SAT test finds neither intersecting nor about to."""
+    rng = np.random.default_rng(seed)
+    road = Road(RoadNetwork.straight_road_network(6, length=500.0))
+    dt = 1 / 15
+    skipped = 0
+    for _ in range(400):
+        a = IDMVehicle(road, [100.0, 4.0], float(rng.normal(0, 0.3)), float(rng.uniform(0, 40)))
+        offset = rng.uniform([-9, -6], [9, 6])
+        b = IDMVehicle(road, a.position + offset, float(rng.normal(0, 0.3)), float(rng.uniform(0, 40)))
+        if _surely_apart(_swept_box(a, dt), _swept_box(b, dt)):
+            skipped += 1
+            intersecting, will_intersect, _ = utils.are_polygons_intersecting(
+                a.polygon(), b.polygon(), a.velocity * dt, b.velocity * dt)
+            assert not intersecting and not will_intersect
+    assert skipped > 50
+
+
+def test_unsupported_roads_fall_back():
+    network = RoadNetwork()
+    network.add_lane("a", "b", SineLane([0, 0], [100, 0], amplitude=2, pulsation=0.1, phase=0))
+    assert FastRoad(network).fast_lanes is None and not FastRoad(network).fast
+    rotated = RoadNetwork()
+    rotated.add_lane("a", "b", StraightLane([0, 0], [100, 100]))
+    road = FastRoad(rotated)
+    assert not road.fast
+    v = FastMDPVehicle(road, [10.0, 10.0], 0.7, 20.0)  # runs the stock code paths
+    road.vehicles.append(v)
+    road.act()
+    road.step(1 / 15)
+    assert np.isfinite(v.position).all()
