@@ -8,6 +8,7 @@ module imports no algorithm package.
 |---|---|---|---|
 | ``random`` | Random | :class:`~sb3_mqlc.baselines.RandomAgent` | joint |
 | ``ddpg`` | DDPG | :class:`~sb3_mqlc.baselines.ArgmaxDDPG` | per agent, argmax of a 5-vector |
+| ``ddpg-mbe`` | DDPG-MBE | :class:`~sb3_mqlc.baselines.DDPGMBE` (value expansion, H = 2) | as DDPG |
 | ``dqn`` | DQN | SB3 ``DQN`` | per agent (AgentVecEnv) |
 | ``double-dqn`` | Double DQN | :class:`~sb3_mqlc.baselines.DoubleDQN` | per agent |
 | ``d3qn`` | D3QN | :class:`~sb3_mqlc.baselines.D3QN` | joint state, ``Discrete(5**N)`` |
@@ -90,6 +91,12 @@ def _ddpg_spec() -> AlgoSpec:
     return AlgoSpec(lambda venv, seed, hp: make_ddpg(venv, seed=seed, **hp), True, ArgmaxDDPG, label="DDPG")
 
 
+def _ddpg_mbe_spec() -> AlgoSpec:
+    from sb3_mqlc.baselines.ddpg_mbe import DDPGMBE, make_ddpg_mbe
+
+    return AlgoSpec(lambda venv, seed, hp: make_ddpg_mbe(venv, seed=seed, **hp), True, DDPGMBE, label="DDPG-MBE")
+
+
 def _mqlc_family(label: str, algo: str = "mqlc", intention: str | None = "gcn_gru",
                  **defaults: Any) -> Callable[[], AlgoSpec]:
     """A lazy spec of MQLC (or QCOMBO) with some switches set; ``hyperparams`` override them."""
@@ -114,6 +121,7 @@ def _mqlc_family(label: str, algo: str = "mqlc", intention: str | None = "gcn_gr
 ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "random": _random_spec,
     "ddpg": _ddpg_spec,
+    "ddpg-mbe": _ddpg_mbe_spec,
     "dqn": _dqn_spec,
     "double-dqn": _double_dqn_spec,
     "d3qn": _d3qn_spec,
@@ -130,8 +138,8 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
 }
 """Lazy factories of every algorithm, keyed by the name the CLI uses."""
 
-COMPARISON_ALGOS = ("random", "ddpg", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
-"""Table 5's rows that are built (DDPG-MBE is not)."""
+COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
+"""Table 5's rows."""
 
 ABLATION_ALGOS = ("mqlc", "mqlc-no-intention", "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority")
 """Table 8's rows."""

@@ -31,7 +31,7 @@ def _venv(n_envs: int = 1):
     return make_joint_vec_env("sparse", n_envs=n_envs, seed=0, config=dict(TINY))
 
 
-@pytest.mark.parametrize("name", ["dqn", "double-dqn", "d3qn", "ddpg"])
+@pytest.mark.parametrize("name", ["dqn", "double-dqn", "d3qn", "ddpg", "ddpg-mbe"])
 def test_each_baseline_learns_a_few_steps_and_evaluates(name, tmp_path):
     spec = get_algo(name)
     model = spec.build(_venv(), 0, dict(SMALL))
@@ -124,7 +124,7 @@ def test_double_dqn_is_a_dqn_subclass_on_agent_slots():
 
 
 def test_registry_has_every_table_row():
-    for name in ("random", "ddpg", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc", "mqlc-no-intention",
+    for name in ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc", "mqlc-no-intention",
                  "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority"):
         assert name in ALGOS
     with pytest.raises(ValueError, match="unknown algorithm"):
@@ -150,3 +150,13 @@ def test_mqlc_rows_set_their_switches():
     assert model.arbitration == "individual"
     model = get_algo("mqlc-no-graph").build(_venv(), 0, {**SMALL, "arbitration": "global"})
     assert model.arbitration == "global"
+
+
+def test_ddpg_mbe_expanded_target_with_zero_horizon_is_ddpg_target():
+    model = get_algo("ddpg-mbe").build(_venv(), 0, {**SMALL, "mve_horizon": 0})
+    obs = th.as_tensor(np.random.default_rng(1).uniform(-1, 1, size=(4, 5, 5)), dtype=th.float32)
+    with th.no_grad():
+        expected = model.critic_target(obs, model.actor_target(obs))[0]
+        assert th.allclose(model.expanded_target(obs), expected)
+        model.mve_horizon = 2
+        assert model.expanded_target(obs).shape == (4, 1)
