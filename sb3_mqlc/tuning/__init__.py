@@ -1,0 +1,38 @@
+"""Optuna hyperparameter search for MQLC and its baselines, in rl-zoo3's conventions.
+
+- :mod:`~sb3_mqlc.tuning.samplers`: search spaces (``HYPERPARAMS_SAMPLER``);
+- :mod:`~sb3_mqlc.tuning.callbacks`: ``TrialEvalCallback`` (reports to the trial, prunes);
+- :mod:`~sb3_mqlc.tuning.study`: storage, sampler, pruner, objective, workers, results;
+- :mod:`~sb3_mqlc.tuning.cli`: ``sb3-mqlc tune``;
+- :mod:`~sb3_mqlc.tuning.zoo`: plugging MQLC into rl-zoo3.
+"""
+
+from sb3_mqlc.tuning.callbacks import TrialEvalCallback
+from sb3_mqlc.tuning.samplers import (
+    HYPERPARAMS_CONVERTER,
+    HYPERPARAMS_SAMPLER,
+    sample_dqn_params,
+    sample_mqlc_params,
+)
+from sb3_mqlc.tuning.study import (
+    TuneObjective,
+    create_pruner,
+    create_sampler,
+    create_study,
+    optimize,
+    resolve_storage,
+)
+
+__all__ = [
+    "HYPERPARAMS_CONVERTER",
+    "HYPERPARAMS_SAMPLER",
+    "TrialEvalCallback",
+    "TuneObjective",
+    "create_pruner",
+    "create_sampler",
+    "create_study",
+    "optimize",
+    "resolve_storage",
+    "sample_dqn_params",
+    "sample_mqlc_params",
+]

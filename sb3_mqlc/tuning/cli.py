@@ -1,0 +1,123 @@
+"""``sb3-mqlc tune``: an Optuna study of one algorithm on one scenario.
+
+    sb3-mqlc tune --algo mqlc --scenario sparse --n-trials 20 --timesteps 5000
+    sb3-mqlc tune --algo mqlc --scenario normal --n-trials 10 --max-total-trials 40 --seed 1 \\
+        --storage postgresql://user:password@db-host:5432/optuna --study-name mqlc-normal
+
+Outputs in ``--out`` (default ``runs/tune/<study-name>``): ``best_hyperparams.yml`` (for
+``sb3-mqlc train --hyperparams``), ``trials.csv``, ``report.json``, ``optimization_history.png``,
+``param_importances.png``; the study itself in ``--storage`` (default ``<out>/study.log``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
+
+
+def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``tune`` subcommand to ``sb3-mqlc``'s subparsers."""
+    from sb3_mqlc.envs import SCENARIOS
+    from sb3_mqlc.experiments.algos import ALGOS
+
+    tunable = sorted(set(ALGOS) & set(HYPERPARAMS_SAMPLER))
+    p = subparsers.add_parser("tune", help="Optuna hyperparameter search (local file or shared PostgreSQL study)",
+                              description="An Optuna study of one algorithm on one scenario (rl-zoo3 conventions).",
+                              formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable)
+    p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
+    p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
+    p.add_argument("--n-trials", type=int, default=10, help="trials this process runs")
+    p.add_argument("--max-total-trials", type=int, default=None,
+                   help="stop once the study holds this many trials from all workers (complete, pruned, running)")
+    p.add_argument("--timesteps", type=int, default=2000, help="training budget of a trial, in joint env steps")
+    p.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (the pruner's steps)")
+    p.add_argument("--n-eval-episodes", type=int, default=5, help="episodes per evaluation (validation seeds)")
+    p.add_argument("--n-envs", type=int, default=1)
+    p.add_argument("--storage", default=None,
+                   help="study storage: a .log journal file, a .db SQLite file, or a URL (postgresql://...); "
+                        "default <out>/study.log")
+    p.add_argument("--study-name", default=None, help="default <algo>-<scenario>")
+    p.add_argument("--out", default=None, help="results folder; default runs/tune/<study-name>")
+    p.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
+    p.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
+    p.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE and the median pruner")
+    p.add_argument("--n-jobs", type=int, default=1, help="trials run in parallel threads of this process")
+    p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own")
+    p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
+    p.add_argument("--verbose", type=int, default=0)
+    p.set_defaults(func=cmd_tune)
+    return p
+
+
+def _load_yaml_mapping(path: str | None) -> dict:
+    if path is None:
+        return {}
+    import yaml
+
+    data = yaml.safe_load(Path(path).read_text())
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
+    return data
+
+
+def cmd_tune(args: argparse.Namespace) -> None:
+    from sb3_mqlc.tuning import study as st
+
+    if args.verbose or not logging.getLogger().handlers:
+        logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stdout)
+    study_name = args.study_name or f"{args.algo}-{args.scenario}"
+    out = Path(args.out or Path("runs") / "tune" / study_name)
+    out.mkdir(parents=True, exist_ok=True)
+    storage = args.storage or str(out / "study.log")
+    config = json.loads(args.config) if args.config else None
+    objective = st.TuneObjective(
+        algo=args.algo, scenario=args.scenario, timesteps=args.timesteps, config=config, n_envs=args.n_envs,
+        n_evaluations=args.n_evaluations, n_eval_episodes=args.n_eval_episodes, seed=args.seed,
+        hyperparams=_load_yaml_mapping(args.hyperparams), verbose=args.verbose,
+    )
+    study = st.create_study(
+        storage, study_name,
+        sampler=st.create_sampler(args.sampler, seed=args.seed, n_startup_trials=args.n_startup_trials),
+        pruner=st.create_pruner(args.pruner, n_evaluations=args.n_evaluations, n_startup_trials=args.n_startup_trials),
+    )
+    study.set_user_attr("command", " ".join(["sb3-mqlc", *sys.argv[1:]]) if sys.argv else "sb3-mqlc tune")
+    for key in ("algo", "scenario", "timesteps", "n_evaluations", "n_eval_episodes"):
+        study.set_user_attr(key, getattr(args, key))
+    print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
+    lock = st.ClaimLock(storage, study_name)
+    start = time.time()
+    try:
+        ran = st.optimize(study, objective, n_trials=args.n_trials, max_total_trials=args.max_total_trials,
+                          n_jobs=args.n_jobs, claim_lock=lock)
+    finally:
+        lock.close()
+    elapsed = time.time() - start
+    summary = st.study_summary(study)
+    summary.update(storage=st.safe_storage_name(storage), ran_here=len(ran), wall_time_s=round(elapsed, 1))
+    st.write_trials_csv(study, out / "trials.csv")
+    if summary["complete"]:
+        summary["best_hyperparams_file"] = str(st.write_best_hyperparams(study, out / "best_hyperparams.yml",
+                                                                         args.algo))
+    if not args.no_plots and summary["complete"]:
+        summary["plots"] = st.save_plots(study, out)
+    st.write_report(summary, out / "report.json")
+    print(f"ran {len(ran)} trials in {elapsed:.0f} s; the study holds {summary['n_trials']} "
+          f"({summary['complete']} complete, {summary['pruned']} pruned, {summary['fail']} failed)")
+    if summary["complete"]:
+        print(f"best: trial {summary['best_trial']}, mean Reward {summary['best_value']:.3f} -> "
+              f"{summary['best_hyperparams_file']}")
+    else:
+        print("no complete trial yet: no best_hyperparams.yml written")
+    print(f"results in {out}")
+    if not summary["complete"] and not summary["pruned"] and summary["fail"]:
+        errors = [t.user_attrs.get("error", "?") for t in study.get_trials(deepcopy=False)]
+        raise SystemExit(f"every trial failed; the first error: {errors[0]}")
