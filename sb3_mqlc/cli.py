@@ -88,8 +88,6 @@ def build_parser() -> argparse.ArgumentParser:
     add_experiment_parsers(sub)
     from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
     add_tune_parser(sub)
-    from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
-    add_tune_parser(sub)
     return parser
 
 
