@@ -45,6 +45,8 @@ if TYPE_CHECKING:
 
 _PI = math.pi
 _TWO_PI = 2 * math.pi
+_QUARTER_PI = np.pi / 4
+_MINUS_QUARTER_PI = -np.pi / 4
 
 
 # --- exact scalar primitives -------------------------------------------------------------------
@@ -441,16 +443,31 @@ class FastControlledMixin(FastVehicleMixin):
         g = self._target_lane(target_lane_index)
         if g is None:
             return super().steering_control(target_lane_index)
+        return self._steer(g)
+
+    def _steer(self, g: _Lane) -> float:
+        """``ControlledVehicle.steering_control`` towards lane ``g`` (helpers inlined, same operations)."""
         lateral = self.position.item(1) - g.sy
         speed = self.speed
-        lane_future_heading = g.heading
+        nz = speed if abs(speed) > 1e-2 else (1e-2 if speed >= 0 else -1e-2)  # utils.not_zero
+        lane_future_heading = g.heading  # a straight lane's heading_at(...)
         lateral_speed_command = -self.KP_LATERAL * lateral
-        heading_command = _asin(_clip(lateral_speed_command / _not_zero(speed), -1, 1))
-        heading_ref = lane_future_heading + _clip(heading_command, -_PI / 4, _PI / 4)
-        heading_rate_command = self.KP_HEADING * _wrap_to_pi(heading_ref - self.heading)
-        slip_angle = _asin(_clip(self.LENGTH / 2 / _not_zero(speed) * heading_rate_command, -1, 1))
+        u = lateral_speed_command / nz
+        u = -1 if -1 > u else u  # np.clip(u, -1, 1)
+        u = 1 if 1 < u else u
+        heading_command = _asin(u)
+        heading_command = _MINUS_QUARTER_PI if _MINUS_QUARTER_PI > heading_command else heading_command
+        heading_command = _QUARTER_PI if _QUARTER_PI < heading_command else heading_command
+        heading_ref = lane_future_heading + heading_command
+        heading_rate_command = self.KP_HEADING * (((heading_ref - self.heading + _PI) % _TWO_PI) - _PI)
+        u = self.LENGTH / 2 / nz * heading_rate_command
+        u = -1 if -1 > u else u
+        u = 1 if 1 < u else u
+        slip_angle = _asin(u)
         steering_angle = _atan(2 * _tan(slip_angle))
-        steering_angle = _clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        limit = self.MAX_STEERING_ANGLE
+        steering_angle = -limit if -limit > steering_angle else steering_angle
+        steering_angle = limit if limit < steering_angle else steering_angle
         return float(steering_angle)
 
     def _is_reachable(self, lane_index: LaneIndex) -> bool:
@@ -492,15 +509,21 @@ class FastIDMMixin(FastControlledMixin):
 
     def act(self, action: dict | str = None) -> None:
         road = _fast_lanes(self)
-        if road is None or self._target_lane(self.target_lane_index) is None:
+        lanes = road.fast_lane_by_index if road is not None else {}
+        g = lanes.get(self.target_lane_index)
+        if g is None:
             return IDMVehicle.act(self, action)
         if self.crashed:
             return
-        self.follow_road()
+        if self.position.item(0) - g.sx > g.end:  # follow_road: stock after_end / next_lane
+            ControlledVehicle.follow_road(self)
         if self.enable_lane_change:
             self.change_lane_policy()
-        steering = _clip(self.steering_control(self.target_lane_index),
-                         -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        g = lanes.get(self.target_lane_index)
+        steering = self._steer(g) if g is not None else self.steering_control(self.target_lane_index)
+        limit = self.MAX_STEERING_ANGLE
+        steering = -limit if -limit > steering else steering  # np.clip
+        steering = limit if limit < steering else steering
         front_vehicle, rear_vehicle = road.neighbour_vehicles(self, self.lane_index)
         acceleration = self.acceleration(self, front_vehicle, rear_vehicle)
         if self.lane_index != self.target_lane_index:
@@ -517,14 +540,15 @@ class FastIDMMixin(FastControlledMixin):
         lane = ego_vehicle.lane
         if lane and lane.speed_limit is not None:
             ego_target_speed = _clip(ego_target_speed, 0, lane.speed_limit)
-        acceleration = self.COMFORT_ACC_MAX * (
-            1 - _pow(max(ego_vehicle.speed, 0) / abs(_not_zero(ego_target_speed)), self.DELTA)
-        )
+        speed = ego_vehicle.speed
+        speed = 0 if 0 > speed else speed  # max(speed, 0)
+        t = ego_target_speed
+        t = t if abs(t) > 1e-2 else (1e-2 if t >= 0 else -1e-2)  # utils.not_zero
+        acceleration = self.COMFORT_ACC_MAX * (1 - _pow(speed / abs(t), self.DELTA))
         if front_vehicle:
             d = ego_vehicle.lane_distance_to(front_vehicle)
-            acceleration -= self.COMFORT_ACC_MAX * _square(
-                self.desired_gap(ego_vehicle, front_vehicle) / _not_zero(d)
-            )
+            d = d if abs(d) > 1e-2 else (1e-2 if d >= 0 else -1e-2)
+            acceleration -= self.COMFORT_ACC_MAX * _square(self.desired_gap(ego_vehicle, front_vehicle) / d)
         return acceleration
 
     def desired_gap(self, ego_vehicle: Any, front_vehicle: Any = None, projected: bool = True) -> float:
