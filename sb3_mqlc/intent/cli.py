@@ -41,6 +41,8 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     train.add_argument("--hidden", type=int, default=256)
     train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
+    train.add_argument("--inputs", default="position_velocity", choices=["position_velocity", "position"],
+                       help="node features per frame (see GCNGRUPredictor)")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="cpu")
     train.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
@@ -74,7 +76,7 @@ def run_predictor_command(args: argparse.Namespace) -> int:
         from sb3_mqlc.intent.weights import save_predictor
 
         data = TrajectoryDataset.concatenate([TrajectoryDataset.load(p) for p in args.data])
-        kwargs = {"hidden": args.hidden, "residual": not args.no_residual}
+        kwargs = {"hidden": args.hidden, "residual": not args.no_residual, "inputs": args.inputs}
         if args.kind == "gcn_gru":
             kwargs["readout"] = args.readout
         config = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,

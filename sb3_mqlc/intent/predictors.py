@@ -27,7 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from sb3_mqlc.common.obs_layout import LANE_WIDTH, X_RANGE
+from sb3_mqlc.common.obs_layout import LANE_WIDTH, MAX_SPEED, X_RANGE
 
 X_SCALE = X_RANGE[1]
 """Input scale of x [m] in the networks (the observation's x range, 200 m)."""
@@ -137,12 +137,16 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
     :param horizon: T_F in policy steps
     :param residual: predict a correction to the constant-velocity extrapolation
     :param dt: the policy period [s] the predictor is meant for (metadata, checked by the env)
+    :param inputs: node features per frame: ``"position_velocity"`` (scaled x, y, the displacement
+        since the previous frame scaled by 40 m and 4 m, and presence) or ``"position"`` (scaled x,
+        y and presence: Table 1's V x 2 plus the presence flag)
     """
 
     min_history = 1
+    INPUTS: ClassVar[dict[str, int]] = {"position": 3, "position_velocity": 5}
 
     def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0) -> None:
+                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity") -> None:
         nn.Module.__init__(self)
         TrajectoryPredictor.__init__(self, horizon)
         for name, value in (("vehicles", vehicles), ("history_length", history_length), ("hidden", hidden)):
@@ -150,12 +154,16 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         self.vehicles, self.history_length, self.hidden = int(vehicles), int(history_length), int(hidden)
         self.residual, self.dt = bool(residual), float(dt)
+        if inputs not in self.INPUTS:
+            raise ValueError(f"inputs must be one of {sorted(self.INPUTS)}, got {inputs!r}")
+        self.inputs, self.in_features = inputs, self.INPUTS[inputs]
         self.register_buffer("scale", torch.tensor([X_SCALE, Y_SCALE], dtype=torch.float32))
+        self.register_buffer("step_scale", torch.tensor([MAX_SPEED, LANE_WIDTH], dtype=torch.float32))
 
     def config(self) -> dict[str, Any]:
         """Constructor arguments (saved with the weights)."""
         return {"vehicles": self.vehicles, "history_length": self.history_length, "hidden": self.hidden,
-                "horizon": self.horizon, "residual": self.residual, "dt": self.dt}
+                "horizon": self.horizon, "residual": self.residual, "dt": self.dt, "inputs": self.inputs}
 
     def forward(self, history: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """``(B, T_P, V, 2)`` positions [m], mask ``(B, V)`` -> ``(B, V, 2)`` positions [m]."""
@@ -164,7 +172,14 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
             raise ValueError(f"{self.name} was built for T_P={self.history_length}, V={self.vehicles}; "
                              f"got a history of shape {tuple(history.shape)}")
         m = history.new_ones(b, v) if mask is None else mask.to(history.dtype)
-        x = torch.cat([history / self.scale, m[:, None, :, None].expand(b, t, v, 1)], dim=-1)
+        parts = [history / self.scale]
+        if self.inputs == "position_velocity":
+            step = torch.zeros_like(history)
+            if t > 1:
+                step[:, 1:] = history[:, 1:] - history[:, :-1]
+                step[:, 0] = step[:, 1]
+            parts.append(step / self.step_scale)
+        x = torch.cat(parts + [m[:, None, :, None].expand(b, t, v, 1)], dim=-1)
         x = x * m[:, None, :, None]
         delta = self.network(x, m).reshape(b, v, 2)
         if self.residual:
@@ -176,7 +191,7 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
         return (base + delta) * m[..., None]
 
     def network(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """``(B, T_P, V, 3)`` scaled (x, y, presence) -> ``(B, V * 2)`` displacement [m]."""
+        """``(B, T_P, V, in_features)`` node features -> ``(B, V * 2)`` correction [m]."""
         raise NotImplementedError
 
     def _predict(self, hist, mask):
@@ -188,10 +203,10 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
 
 
 class GCNGRUPredictor(NeuralPredictor):
-    """Table 1: per frame GCN(3 -> 256) -> GCN(256 -> 256) -> readout -> FC 256; GRU 256; FC -> V x 2.
+    """Table 1: per frame GCN(in -> 256) -> GCN(256 -> 256) -> readout -> FC 256; GRU 256; FC -> V x 2.
 
-    Node features are the scaled (x, y) and the presence flag; edges join present vehicles closer
-    than ``radius`` (scaled units, 0.3 as in the authors' code).
+    Node features per ``inputs``; edges join present vehicles whose scaled positions are closer
+    than ``radius`` (0.3 as in the authors' code).
 
     :param readout: ``"flatten"`` (concatenate the V node embeddings before the FC, which keeps
         which vehicle is which) or ``"mean"`` (masked mean-pool, the authors' code)
@@ -201,14 +216,14 @@ class GCNGRUPredictor(NeuralPredictor):
     name = "gcn_gru"
 
     def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0, readout: str = "flatten",
-                 radius: float = 0.3) -> None:
-        super().__init__(vehicles, history_length, hidden, horizon, residual, dt)
+                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity",
+                 readout: str = "flatten", radius: float = 0.3) -> None:
+        super().__init__(vehicles, history_length, hidden, horizon, residual, dt, inputs)
         if readout not in ("flatten", "mean"):
             raise ValueError(f"readout must be 'flatten' or 'mean', got {readout!r}")
         self.readout, self.radius = readout, float(radius)
         h = self.hidden
-        self.gcn1, self.gcn2 = nn.Linear(3, h), nn.Linear(h, h)
+        self.gcn1, self.gcn2 = nn.Linear(self.in_features, h), nn.Linear(h, h)
         self.fc1 = nn.Linear(h * (self.vehicles if readout == "flatten" else 1), h)
         self.gru = nn.GRU(h, h, batch_first=True)
         self.fc2 = nn.Linear(h, self.vehicles * 2)
@@ -234,14 +249,14 @@ class GCNGRUPredictor(NeuralPredictor):
 
 
 class LSTMPredictor(NeuralPredictor):
-    """Table 9's alternative: LSTM (256) over the flattened frames (V x (x, y, presence)), FC -> V x 2."""
+    """Table 9's alternative: LSTM (256) over the flattened frames (V x node features), FC -> V x 2."""
 
     name = "lstm"
 
     def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0) -> None:
-        super().__init__(vehicles, history_length, hidden, horizon, residual, dt)
-        self.lstm = nn.LSTM(self.vehicles * 3, self.hidden, batch_first=True)
+                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity") -> None:
+        super().__init__(vehicles, history_length, hidden, horizon, residual, dt, inputs)
+        self.lstm = nn.LSTM(self.vehicles * self.in_features, self.hidden, batch_first=True)
         self.fc = nn.Linear(self.hidden, self.vehicles * 2)
         nn.init.zeros_(self.fc.weight)
         nn.init.zeros_(self.fc.bias)

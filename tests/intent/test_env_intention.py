@@ -24,7 +24,7 @@ def test_intention_obs_has_seven_finite_features_and_zero_absent_rows(intention)
     env = make(intention)
     assert env.observation_space.shape == (2, 5, 7)
     obs, _ = env.reset(seed=3)
-    for t in range(4):
+    for _ in range(4):
         assert obs.shape == (2, 5, 7) and obs.dtype == np.float32
         assert np.isfinite(obs).all() and env.observation_space.contains(obs)
         absent = obs[..., 0] == 0
