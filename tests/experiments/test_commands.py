@@ -38,3 +38,10 @@ def test_record_draws_frames_and_writes_gif_and_strip(tmp_path):
 def test_record_command_random(tmp_path):
     main(["record", "--algo", "random", "--scenario", "sparse", "--config", TINY, "--out", str(tmp_path / "r.gif")])
     assert (tmp_path / "r.gif").exists() and (tmp_path / "r.png").exists()
+
+
+def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
+    main(["urgency", "--algo", "mqlc-no-intention", "--scenario", "sparse", "--steps", "12", "--config", TINY,
+          "--out", str(tmp_path / "u.png")])
+    values = (tmp_path / "u.csv").read_text().split()[1:]
+    assert len(values) == 24 and (tmp_path / "u.png").stat().st_size > 1000
