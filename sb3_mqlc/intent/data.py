@@ -1,7 +1,8 @@
 """Trajectory data from ``MultiAgentHighway-v0`` for training and evaluating predictors.
 
 Every policy step t of every agent gives one sample: the ``(T_P, V, 2)`` history the env's
-intention observation builds at t (relative to the ego's position at t, the newcomer rule of
+intention observation builds at t (in the predictor frame of :mod:`sb3_mqlc.intent.features`:
+x relative to the ego's x at t, the road's y; the newcomer rule of
 :mod:`sb3_mqlc.intent.history` included, so training sees exactly what the env feeds the
 predictor), the ``(V,)`` presence mask, and the ``(V, 2)`` positions of the same vehicles at t + 1
 (T_F = 1 policy step = 1 s), in the same frame. The last step of an episode has its target too.
@@ -137,7 +138,7 @@ def collect(scenario: str = "normal", episodes: int = 10, seed: int = 0, policy:
             now = {id(v): np.asarray(v.position, dtype=np.float64) for v in env.road.vehicles}
             for agent, ids in enumerate(inputs.ids):
                 target = np.zeros((inputs.mask.shape[1], 2))
-                target[: len(ids)] = np.stack([now[vid] for vid in ids]) - inputs.ego_positions[agent]
+                target[: len(ids)] = np.stack([now[vid] for vid in ids]) - inputs.origins[agent]
                 columns["history"].append(inputs.history[agent])
                 columns["mask"].append(inputs.mask[agent])
                 columns["target"].append(target)

@@ -3,9 +3,16 @@
 :class:`IntentionFeatures` holds every agent's :class:`~sb3_mqlc.intent.history.AgentHistory` and
 a predictor. At each policy step the env hands it, per agent, the identities and world states of
 the vehicles that agent observes (ego first, then the observation's rows in order); it updates
-the histories, expresses them relative to the ego's current position, predicts every observed
-vehicle's position T_F ahead, and returns them normalised with the observation's x and y ranges
-(and clipped to [-1, 1]); rows of absent vehicles are 0. It knows nothing of the env.
+the histories, expresses them in the *predictor frame*, predicts every observed vehicle's
+position T_F ahead, and returns the predictions relative to the ego's current position,
+normalised with the observation's x and y ranges (and clipped to [-1, 1]); rows of absent
+vehicles are 0. It knows nothing of the env.
+
+The predictor frame is the road frame shifted longitudinally so that the ego's current x is 0:
+``(x - x_ego(t), y)``. Keeping the road's lateral coordinate (lane centres at 0, 4, 8, ... m on
+the straight highway) lets a learned predictor see where lanes are, which an ego-relative y hides
+while the ego itself changes lane; constant velocity and the polynomial fit are unaffected by the
+shift.
 """
 
 from __future__ import annotations
@@ -22,12 +29,14 @@ from sb3_mqlc.intent.predictors import TrajectoryPredictor
 
 @dataclass
 class PredictorInputs:
-    """What the predictor saw at the last step: ``(N, T_P, V, 2)`` histories [m] relative to each
-    ego's current position, ``(N, V)`` presence, the identities per agent, each ego's position [m]."""
+    """What the predictor saw at the last step: ``(N, T_P, V, 2)`` histories [m] in the predictor
+    frame, ``(N, V)`` presence, the identities per agent, each agent's frame origin ``(N, 2)``
+    (``(x_ego, 0)``, world coordinates) and each ego's world position ``(N, 2)`` [m]."""
 
     history: np.ndarray
     mask: np.ndarray
     ids: list[list[Hashable]]
+    origins: np.ndarray
     ego_positions: np.ndarray
 
 
@@ -68,6 +77,7 @@ class IntentionFeatures:
         history = np.zeros((n, t_p, v, 2))
         mask = np.zeros((n, v), dtype=bool)
         egos = np.zeros((n, 2))
+        origins = np.zeros((n, 2))
         for agent, (agent_ids, pos, vel) in enumerate(zip(ids, positions, velocities)):
             if not 1 <= len(agent_ids) <= v:
                 raise ValueError(f"agent {agent} observes {len(agent_ids)} vehicles; "
@@ -76,13 +86,14 @@ class IntentionFeatures:
             memory.update(step, agent_ids, pos, vel)
             k = len(agent_ids)
             egos[agent] = np.asarray(pos, dtype=np.float64)[0]
-            history[agent, :, :k] = memory.history(agent_ids) - egos[agent]
+            origins[agent, 0] = egos[agent, 0]
+            history[agent, :, :k] = memory.history(agent_ids) - origins[agent]
             mask[agent, :k] = True
-        self.last_inputs = PredictorInputs(history, mask, [list(a) for a in ids], egos)
+        self.last_inputs = PredictorInputs(history, mask, [list(a) for a in ids], origins, egos)
         out = np.zeros((n, v, 2))
         if self.predictor is None:
             return out
-        pred = self.predictor.predict(history, mask)
+        pred = self.predictor.predict(history, mask) + (origins - egos)[:, None, :]  # relative to the ego
         ranges = self.layout.ranges()
         out[..., 0] = np.clip(normalize(pred[..., 0], *ranges["x"]), -1.0, 1.0)
         out[..., 1] = np.clip(normalize(pred[..., 1], *ranges["y"]), -1.0, 1.0)

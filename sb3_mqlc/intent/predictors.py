@@ -4,8 +4,9 @@ Every predictor maps histories ``(..., T_P, V, 2)`` of (x, y) positions [m] (fra
 step apart, oldest first, the last frame *now*) to positions ``(..., V, 2)`` [m] ``T_F``
 (``horizon`` policy steps, 1 s at the env's 1 Hz) ahead, in the same frame as the input; an
 optional presence mask ``(..., V)`` marks the real vehicles, and the output of an absent vehicle
-is 0. The env feeds positions relative to the ego's current position (ego at the origin of the
-last frame), which is also the frame the learned predictors were trained in.
+is 0. The env feeds positions in the predictor frame of :mod:`sb3_mqlc.intent.features` (x
+relative to the ego's current x, the road's y), which is also the frame the learned predictors
+were trained in.
 
 - :class:`ConstantVelocityPredictor`: ``p_t + horizon * (p_t - p_{t-1})``.
 - :class:`PolynomialPredictor`: a least-squares polynomial in time per coordinate (degree 2 by

@@ -65,14 +65,16 @@ def test_histories_follow_the_observed_rows_and_reset():
         assert (inputs.mask[agent] == present).all()
         # the current frame equals the observation's relative (x, y) (unclipped rows)
         rel = np.stack([denormalize(obs[agent, 1:, 1], *X_RANGE), denormalize(obs[agent, 1:, 2], *y_range(lanes))], -1)
-        now = inputs.history[agent, -1, 1:]
+        now = inputs.history[agent, -1, 1:] - inputs.history[agent, -1, 0]  # predictor frame keeps road y
         ok = present[1:] & (np.abs(obs[agent, 1:, 1:3]) < 1).all(-1)
         np.testing.assert_allclose(now[ok], rel[ok], atol=1e-3)
-        np.testing.assert_allclose(inputs.history[agent, -1, 0], [0.0, 0.0])
-        # pred features are the constant-velocity prediction, normalised
+        np.testing.assert_allclose(inputs.history[agent, -1, 0], [0.0, ego.position[1]], atol=1e-9)
+        np.testing.assert_allclose(inputs.origins[agent], [ego.position[0], 0.0])
+        # pred features are the constant-velocity prediction relative to the ego, normalised
         cv = ConstantVelocityPredictor().predict(inputs.history[agent], inputs.mask[agent])
-        expect_x = np.clip(cv[:, 0] / X_RANGE[1], -1, 1) * present
-        np.testing.assert_allclose(obs[agent, :, 5], expect_x, atol=1e-5)
+        cv = cv - np.array([0.0, ego.position[1]])
+        expect = np.stack([cv[:, 0] / X_RANGE[1], cv[:, 1] / y_range(lanes)[1]], -1)
+        np.testing.assert_allclose(obs[agent, :, 5:], np.clip(expect, -1, 1) * present[:, None], atol=1e-5)
     # identities in each agent's history are the vehicles it observes now
     known = {id(v) for v in env.road.vehicles}
     assert all(set(h._tracks) <= known for h in env.observation_type.intention.histories.agents)
@@ -96,7 +98,7 @@ def test_collect_records_targets_one_step_ahead(tmp_path):
     assert data.history.shape[1:] == (3, 5, 2) and data.target.shape[1:] == (5, 2)
     assert set(data.episode.tolist()) == {7, 8} and data.meta["policy"] == "random_idle"
     assert (data.target[~data.mask] == 0).all()
-    np.testing.assert_allclose(data.history[:, -1, 0], 0.0)
+    np.testing.assert_allclose(data.history[:, -1, 0, 0], 0.0)  # x relative to the ego, road y
     # at episode start every vehicle is a newcomer: the CV prediction is p + v*1s, close to the truth
     err = np.linalg.norm(ConstantVelocityPredictor().predict(data.history, data.mask) - data.target, axis=-1)
     assert err[data.mask].mean() < 5.0
