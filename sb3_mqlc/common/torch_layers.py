@@ -47,11 +47,10 @@ def normalized_adjacency(positions: th.Tensor, present: th.Tensor, edge_radius: 
     :param edge_radius: nodes closer than this [m] are linked (both must be present)
     :return: ``(..., M, M)``; padding nodes only link to themselves
     """
-    distance = th.cdist(positions, positions)
-    both = present.unsqueeze(-1) * present.unsqueeze(-2)
-    adjacency = (distance < edge_radius).to(positions.dtype) * both
-    eye = th.eye(positions.shape[-2], dtype=positions.dtype, device=positions.device)
-    adjacency = th.maximum(adjacency, eye)  # A + I: self-loops (also for padding, so degrees >= 1)
+    delta = positions.unsqueeze(-2) - positions.unsqueeze(-3)
+    linked = ((delta**2).sum(dim=-1) < edge_radius**2) & (present.unsqueeze(-1) * present.unsqueeze(-2) > 0)
+    eye = th.eye(positions.shape[-2], dtype=th.bool, device=positions.device)
+    adjacency = (linked | eye).to(positions.dtype)  # A + I: self-loops (also for padding: degree >= 1)
     inv_sqrt_degree = adjacency.sum(dim=-1).rsqrt()
     return inv_sqrt_degree.unsqueeze(-1) * adjacency * inv_sqrt_degree.unsqueeze(-2)
 

@@ -18,14 +18,21 @@ and the command that made it are in ``docs/mqlc.md``. The paper gives no numbers
 (the authors' code divides normalised values by 1, 100 and 0.05), so they are configuration, not
 constants of the method.
 
-All functions accept NumPy arrays and torch tensors alike, with any leading batch shape.
+All functions accept NumPy arrays and torch tensors alike, with any leading batch shape (NumPy
+input is computed in torch and returned as NumPy).
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from sb3_mqlc.common.obs_layout import absolute_speeds, relative_positions_metres
+import numpy as np
+import torch as th
+
+from sb3_mqlc.common.obs_layout import LANE_WIDTH, V_RANGE, X_RANGE
+
+_X_HALF = (X_RANGE[1] - X_RANGE[0]) / 2.0
+_V_HALF = (V_RANGE[1] - V_RANGE[0]) / 2.0
 
 
 @dataclass(frozen=True)
@@ -58,29 +65,33 @@ class UrgencyConfig:
         return asdict(self)
 
 
-def _sum(x, axis: int):
-    return x.sum(axis=axis)  # works for NumPy (axis) and torch (axis is an alias of dim)
-
-
 def urgency_terms(obs, config: UrgencyConfig | None = None) -> dict:
     """The unscaled terms of Eq. 14 for every agent.
 
-    :param obs: ``(..., V, F)`` normalised observations
+    :param obs: ``(..., V, F)`` normalised observations (NumPy or torch)
     :param config: scales (only ``density_radius`` and ``lanes_count`` are used here)
     :return: ``{"mean_speed": m/s, "density": fraction of the V-1 neighbour slots within the radius,
-        "speed_variance": (m/s)^2}``, each of shape ``(...)``
+        "speed_variance": (m/s)^2}``, each of shape ``(...)``, same library as ``obs``
     """
     config = config or UrgencyConfig()
-    present = (obs[..., 0] > 0.5) * 1.0
-    count = _sum(present, -1).clip(min=1.0)
-    speeds = absolute_speeds(obs)
-    mean_speed = _sum(speeds * present, -1) / count
-    variance = _sum(((speeds - mean_speed[..., None]) ** 2) * present, -1) / count
-    pos = relative_positions_metres(obs, config.lanes_count)
-    distance = _sum(pos**2, -1) ** 0.5
-    close = (distance < config.density_radius) * present
-    slots = max(obs.shape[-2] - 1, 1)
-    density = (_sum(close, -1) - close[..., 0]) / slots
+    if not isinstance(obs, th.Tensor):
+        out = urgency_terms(th.as_tensor(np.asarray(obs, dtype=np.float32)), config)
+        return {key: value.numpy() for key, value in out.items()}
+    # a few fused torch ops (this runs in every predict, three times): speeds and positions as in
+    # obs_layout.absolute_speeds / relative_positions_metres, the ego's row masked by `neighbour`
+    vehicles = obs.shape[-2]
+    neighbour = th.ones(vehicles, dtype=obs.dtype, device=obs.device)
+    neighbour[0] = 0.0
+    present = (obs[..., 0] > 0.5).to(obs.dtype)
+    count = present.sum(dim=-1).clamp(min=1.0)
+    vx = obs[..., 3] * _V_HALF
+    speeds = (vx + vx[..., :1] * neighbour) * present
+    mean_speed = speeds.sum(dim=-1) / count
+    variance = (((speeds - mean_speed.unsqueeze(-1)) ** 2) * present).sum(dim=-1) / count
+    half = th.tensor([_X_HALF, config.lanes_count * LANE_WIDTH], dtype=obs.dtype, device=obs.device)
+    squared = ((obs[..., 1:3] * half) ** 2).sum(dim=-1)
+    close = (squared < config.density_radius**2).to(obs.dtype) * present * neighbour
+    density = close.sum(dim=-1) / max(vehicles - 1, 1)
     return {"mean_speed": mean_speed, "density": density, "speed_variance": variance}
 
 

@@ -108,8 +108,9 @@ def arbitrate(
 
     :param individual_q: ``(B, N, A)`` Q_theta of each agent's observation
     :param urgency_values: ``(B, N)`` urgency (Eq. 14)
-    :param global_q: ``(B, A^N)`` Q_omega, or a callable computing it on demand, or ``None``
-        (only for ``"individual"``)
+    :param global_q: ``(B, A^N)`` Q_omega; or a callable ``f(allowed)`` computing it on demand,
+        given the ``(B, A^N)`` mask of the joint actions in the product (it need only be right
+        where ``allowed`` is true); or ``None`` (only for ``"individual"``)
     :param arbitration: ``"priority" | "individual" | "global"``
     :param top_n: proposals of a low-priority agent
     :param urgency_threshold: epsilon of Eq. 13
@@ -152,13 +153,13 @@ def arbitrate(
             th.ones_like(scores, dtype=th.bool),
         )
 
-    q_joint = global_q() if callable(global_q) else global_q
+    agent_index = th.arange(n_agents, device=device).unsqueeze(0)
+    allowed = candidates[:, agent_index, joint_table].all(dim=-1)  # (B, A^N): in the product?
+    q_joint = global_q(allowed) if callable(global_q) else global_q
     if q_joint is None:
         raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
     if arbitration == "global" and boltzmann:
         q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)
-    agent_index = th.arange(n_agents, device=device).unsqueeze(0)
-    allowed = candidates[:, agent_index, joint_table].all(dim=-1)  # (B, A^N): in the product?
     best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
     return ArbitrationResult(joint_table[best], high, candidates)
 
@@ -206,6 +207,21 @@ class MQLCQNetwork(BasePolicy):
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         return self(observation).argmax(dim=1).reshape(-1)
+
+    def forward_subset(self, obs: PyTorchObs, mask: th.Tensor) -> th.Tensor:
+        """Q values only where ``mask`` ``(B, n_outputs)`` is true (``-inf`` elsewhere).
+
+        Reads only the needed rows of the output layer: for the global head of ``dense``
+        (5^5 = 3125 outputs) the arbiter needs at most 32, and the full layer (6.5 MB of weights)
+        costs more in memory traffic than the rest of the network.
+        """
+        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
+        last = self.q_net[-1]
+        rows, cols = mask.nonzero(as_tuple=True)
+        values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
+        out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
+        out[rows, cols] = values
+        return out
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -362,7 +378,7 @@ class MQLCPolicy(BasePolicy):
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
-            None if self.arbitration == "individual" else (lambda: self.global_q(obs)),
+            None if self.arbitration == "individual" else (lambda allowed: self._global_q_values(obs, allowed)),
             arbitration=self.arbitration,
             top_n=self.top_n,
             urgency_threshold=self.urgency_threshold,
@@ -372,6 +388,12 @@ class MQLCPolicy(BasePolicy):
         )
         self.last_arbitration, self.last_urgency = result, urgency_values
         return result.actions
+
+    def _global_q_values(self, obs: th.Tensor, allowed: th.Tensor) -> th.Tensor:
+        """Q_omega where ``allowed``: only those output rows when they are few, else the full head."""
+        if 4 * int(allowed.sum()) < allowed.numel():
+            return self.global_q.forward_subset(obs, allowed)
+        return self.global_q(obs)
 
     def set_training_mode(self, mode: bool) -> None:
         self.individual_q.set_training_mode(mode)

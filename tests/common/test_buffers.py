@@ -14,7 +14,7 @@ def test_stores_agent_rewards_and_serves_both_views():
     infos = [{"agent_rewards": np.array([0.1, 0.2])}, {"agent_rewards": np.array([0.5, -1.0]),
                                                       "TimeLimit.truncated": True}]
     buf.add(obs, obs + 1, np.array([[1, 2], [3, 4]]), np.array([0.3, -0.5]), np.array([False, True]), infos)
-    np.random.seed(0)
+    np.random.seed(0)  # noqa: NPY002  (SB3 buffers sample with the global RNG)
     sample = buf.sample(64)
     assert sample.agent_rewards.shape == (64, 2) and sample.actions.shape == (64, 2)
     assert sample.observations.shape == (64, 2, 5, 5)

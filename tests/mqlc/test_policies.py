@@ -45,7 +45,7 @@ def test_individual_mode_ignores_global_and_global_mode_takes_its_argmax():
     q = global_q(**{"002": 100.0, "113": 10.0})
     individual = arbitrate(IND_Q, URGENCY, None, arbitration="individual")
     assert individual.actions.tolist() == [[1, 0, 2]]
-    glob = arbitrate(IND_Q, URGENCY, lambda: q, arbitration="global")
+    glob = arbitrate(IND_Q, URGENCY, lambda allowed: q, arbitration="global")
     assert glob.actions.tolist() == [[0, 0, 2]]
 
 

@@ -1,0 +1,117 @@
+"""MQLC's cost: wall-clock per joint env step against SB3 DQN, and ``predict`` time.
+
+1. Training: MQLC (``"MultiAgentHighway"`` policy, Table 3 defaults: a gradient step on both
+   networks every joint step) and SB3 ``DQN("MlpPolicy")`` through ``AgentVecEnv`` with B-GAP's
+   settings (``sb3_mqlc.baselines.dqn.make_dqn``), each on its own ``normal`` env, for the same
+   budget in joint env steps. The budget is run in interleaved rounds (a chunk of MQLC, a chunk
+   of DQN, ...) so that a busier moment of a shared machine hits both alike; the ratio is
+   MQLC's seconds per joint step over DQN's. ``--dqn-train-freq 1`` gives DQN one gradient step
+   per joint step too (SB3's default is one per 4 env steps).
+2. ``predict`` on ``dense`` (5 agents, top-2: at most 2^5 = 32 candidates): the network time
+   (``MQLCPolicy._predict`` on a ready tensor: individual Q of the 5 agents, urgency, global Q,
+   arbitration) and the full ``model.predict`` from a NumPy observation, median over repeats.
+
+    python benchmarks/mqlc_speed.py --joint-steps 600 --rounds 6 --threads 1
+
+Both algorithms run with the same torch thread count (``--threads``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+import sb3_mqlc  # noqa: F401  (registers MultiAgentHighway-v0)
+from sb3_mqlc import MQLC
+from sb3_mqlc.baselines.dqn import make_dqn
+from sb3_mqlc.envs import make_joint_vec_env
+
+
+def training_speed(scenario: str, joint_steps: int, rounds: int, seed: int, dqn_train_freq: int | None) -> dict:
+    mqlc = MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed)
+    overrides = {} if dqn_train_freq is None else {"train_freq": dqn_train_freq}
+    dqn = make_dqn(make_joint_vec_env(scenario, seed=seed + 1), seed=seed, **overrides)
+    n_agents = dqn.get_env().n_agents
+    chunk = joint_steps // rounds
+    seconds = {"mqlc": 0.0, "dqn": 0.0}
+    for r in range(rounds):
+        start = time.perf_counter()
+        mqlc.learn(chunk, reset_num_timesteps=r == 0)
+        seconds["mqlc"] += time.perf_counter() - start
+        start = time.perf_counter()
+        dqn.learn(chunk * n_agents, reset_num_timesteps=r == 0)
+        seconds["dqn"] += time.perf_counter() - start
+    steps = chunk * rounds
+    return {
+        "joint_steps": steps,
+        "mqlc_ms_per_step": 1000 * seconds["mqlc"] / steps,
+        "dqn_ms_per_step": 1000 * seconds["dqn"] / steps,
+        "mqlc_updates": mqlc._n_updates,
+        "dqn_updates": dqn._n_updates,
+        "ratio": seconds["mqlc"] / seconds["dqn"],
+    }
+
+
+def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
+    env = gym.make("MultiAgentHighway-v0", scenario=scenario)
+    model = MQLC("MultiAgentHighway", env, seed=seed, device="cpu")
+    obs, _ = env.reset(seed=seed)
+    tensor = th.as_tensor(obs[None])
+    policy = model.policy
+    policy.set_training_mode(False)
+    network, full = [], []
+    with th.no_grad():
+        for _ in range(10):
+            policy._predict(tensor, deterministic=True)
+        for _ in range(repeats):
+            start = time.perf_counter()
+            policy._predict(tensor, deterministic=True)
+            network.append(time.perf_counter() - start)
+    for _ in range(repeats):
+        start = time.perf_counter()
+        model.predict(obs, deterministic=True)
+        full.append(time.perf_counter() - start)
+    candidates = int(policy.last_arbitration.candidates.sum(-1).prod())
+    return {
+        "n_agents": model.n_agents,
+        "candidates": candidates,
+        "network_ms": 1000 * statistics.median(network),
+        "predict_ms": 1000 * statistics.median(full),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="normal")
+    parser.add_argument("--predict-scenario", default="dense")
+    parser.add_argument("--joint-steps", type=int, default=600)
+    parser.add_argument("--rounds", type=int, default=6)
+    parser.add_argument("--repeats", type=int, default=300)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--dqn-train-freq", type=int, default=None)
+    parser.add_argument("--skip-training", action="store_true")
+    args = parser.parse_args()
+    th.set_num_threads(args.threads)
+    print(f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}, "
+          f"numpy {np.__version__}, torch {th.__version__}")
+    pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
+    print(f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
+          f"product): network {pred['network_ms']:.3f} ms, model.predict {pred['predict_ms']:.3f} ms (median)")
+    if args.skip_training:
+        return
+    train = training_speed(args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq)
+    print(f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "
+          f"rounds: MQLC {train['mqlc_ms_per_step']:.1f} ms/step ({train['mqlc_updates']} updates), DQN "
+          f"{train['dqn_ms_per_step']:.1f} ms/step ({train['dqn_updates']} updates); ratio MQLC/DQN "
+          f"{train['ratio']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
