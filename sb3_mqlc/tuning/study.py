@@ -170,15 +170,24 @@ def create_study(
     sampler: BaseSampler | None = None,
     pruner: BasePruner | None = None,
 ) -> optuna.Study:
-    """Create the study, or load it if it exists (``load_if_exists=True``), maximising Reward."""
-    return optuna.create_study(
-        storage=resolve_storage(storage),
-        study_name=study_name,
-        sampler=sampler,
-        pruner=pruner,
-        direction="maximize",
-        load_if_exists=True,
-    )
+    """Create the study, or load it if it exists (``load_if_exists=True``), maximising Reward.
+
+    Workers that start together on a fresh database would race to create Optuna's tables; the
+    storage is therefore opened under a database-wide :class:`ClaimLock`.
+    """
+    schema_lock = ClaimLock(storage, "__optuna_schema__")
+    try:
+        with schema_lock.hold():
+            return optuna.create_study(
+                storage=resolve_storage(storage),
+                study_name=study_name,
+                sampler=sampler,
+                pruner=pruner,
+                direction="maximize",
+                load_if_exists=True,
+            )
+    finally:
+        schema_lock.close()
 
 
 # --- objective -------------------------------------------------------------------------------------
