@@ -43,6 +43,6 @@ def make_joint_vec_env(
 
     register_envs()
     return make_vec_env(
-        ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls,
+        f"sb3_mqlc:{ENV_ID}", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls,  # workers import sb3_mqlc
         env_kwargs={"scenario": scenario, "config": config},
     )

@@ -172,3 +172,20 @@ def test_unsupported_roads_fall_back():
     road.act()
     road.step(1 / 15)
     assert np.isfinite(v.position).all()
+
+
+def test_subproc_vec_env_rollout():
+    """Rollouts across processes: the workers build the env from ``sb3_mqlc:MultiAgentHighway-v0``."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from sb3_mqlc.envs import make_joint_vec_env
+
+    venv = make_joint_vec_env("sparse", n_envs=2, seed=0, config={"duration": 3}, vec_env_cls=SubprocVecEnv)
+    try:
+        obs = venv.reset()
+        assert obs.shape == (2, 2, 5, 5)
+        for _ in range(4):
+            obs, rewards, dones, infos = venv.step(np.ones((2, 2), dtype=np.int64))
+        assert obs.shape == (2, 2, 5, 5) and rewards.shape == (2,) and len(infos) == 2
+    finally:
+        venv.close()
