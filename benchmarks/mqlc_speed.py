@@ -19,6 +19,7 @@ Both algorithms run with the same torch thread count (``--threads``).
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
@@ -86,6 +87,17 @@ def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
     }
 
 
+def tiny_op_us(repeats: int = 2000) -> float:
+    """Median time of one trivial torch op (a 5x5 multiply): the machine's per-op floor right now."""
+    x = th.rand(5, 5)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        x * 2.0
+        times.append(time.perf_counter() - start)
+    return 1e6 * statistics.median(times)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal")
@@ -101,6 +113,7 @@ def main() -> None:
     th.set_num_threads(args.threads)
     print(f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}, "
           f"numpy {np.__version__}, torch {th.__version__}")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one tiny torch op: {tiny_op_us():.1f} us")
     pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
     print(f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
           f"product): network {pred['network_ms']:.3f} ms, model.predict {pred['predict_ms']:.3f} ms (median)")

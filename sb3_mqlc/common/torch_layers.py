@@ -27,8 +27,8 @@ import torch as th
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from sb3_mqlc.common.obs_layout import MAX_SPEED, relative_positions, relative_positions_metres
-from sb3_mqlc.common.urgency import UrgencyConfig, urgency_terms
+from sb3_mqlc.common.obs_layout import MAX_SPEED, relative_positions
+from sb3_mqlc.common.urgency import UrgencyConfig, layout_constants, urgency_terms
 
 
 def _check_space(observation_space: gym.Space) -> tuple[int, ...]:
@@ -93,10 +93,11 @@ class HSurExtractor(BaseFeaturesExtractor):
     def forward(self, observations: th.Tensor) -> th.Tensor:
         batch = observations.shape[0]
         present = (observations[..., 0] > 0.5).to(observations.dtype)  # (B, [N,] V)
-        positions = relative_positions_metres(observations, self.lanes_count)
-        adjacency = normalized_adjacency(positions, present, self.edge_radius)
-        # node inputs in normalised units (x / 200 m, y / 24 m): the layout's own scale
-        nodes = th.relu(self.gcn1(relative_positions(observations), adjacency))
+        # node inputs in normalised units (x / 200 m, y / 24 m, the layout's own scale); edges in metres
+        relative = relative_positions(observations)
+        _, half = layout_constants(observations.shape[-2], self.lanes_count, observations.dtype, observations.device)
+        adjacency = normalized_adjacency(relative * half, present, self.edge_radius)
+        nodes = th.relu(self.gcn1(relative, adjacency))
         nodes = th.relu(self.gcn2(nodes, adjacency))
         mask = present.reshape(batch, -1, 1)
         pooled = (nodes.reshape(batch, -1, nodes.shape[-1]) * mask).sum(dim=1) / mask.sum(dim=1).clamp(min=1.0)

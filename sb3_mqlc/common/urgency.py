@@ -25,6 +25,7 @@ input is computed in torch and returned as NumPy).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 import torch as th
@@ -65,6 +66,18 @@ class UrgencyConfig:
         return asdict(self)
 
 
+@lru_cache(maxsize=64)
+def layout_constants(
+    vehicles: int, lanes_count: int, dtype: th.dtype, device: th.device
+) -> tuple[th.Tensor, th.Tensor]:
+    """``(neighbour, half)``: ``(V,)`` 0 for the ego row, 1 for the others; ``(2,)`` the x and y
+    half-ranges [m] that turn normalised relative positions into metres. Cached per layout."""
+    neighbour = th.ones(vehicles, dtype=dtype, device=device)
+    neighbour[0] = 0.0
+    half = th.tensor([_X_HALF, lanes_count * LANE_WIDTH], dtype=dtype, device=device)
+    return neighbour, half
+
+
 def urgency_terms(obs, config: UrgencyConfig | None = None) -> dict:
     """The unscaled terms of Eq. 14 for every agent.
 
@@ -80,15 +93,13 @@ def urgency_terms(obs, config: UrgencyConfig | None = None) -> dict:
     # a few fused torch ops (this runs in every predict, three times): speeds and positions as in
     # obs_layout.absolute_speeds / relative_positions_metres, the ego's row masked by `neighbour`
     vehicles = obs.shape[-2]
-    neighbour = th.ones(vehicles, dtype=obs.dtype, device=obs.device)
-    neighbour[0] = 0.0
+    neighbour, half = layout_constants(vehicles, config.lanes_count, obs.dtype, obs.device)
     present = (obs[..., 0] > 0.5).to(obs.dtype)
     count = present.sum(dim=-1).clamp(min=1.0)
     vx = obs[..., 3] * _V_HALF
     speeds = (vx + vx[..., :1] * neighbour) * present
     mean_speed = speeds.sum(dim=-1) / count
     variance = (((speeds - mean_speed.unsqueeze(-1)) ** 2) * present).sum(dim=-1) / count
-    half = th.tensor([_X_HALF, config.lanes_count * LANE_WIDTH], dtype=obs.dtype, device=obs.device)
     squared = ((obs[..., 1:3] * half) ** 2).sum(dim=-1)
     close = (squared < config.density_radius**2).to(obs.dtype) * present * neighbour
     density = close.sum(dim=-1) / max(vehicles - 1, 1)

@@ -1,6 +1,6 @@
 """Learning check (slow, excluded from CI): MQLC clearly beats a random policy on ``sparse``.
 
-Run: ``pytest -m slow tests/mqlc/test_learning.py -s`` (about 10-20 minutes on 2 busy cores).
+Run: ``pytest -m slow tests/mqlc/test_learning.py -s`` (about 15-25 minutes on 2 busy cores).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 
 from sb3_mqlc import MQLC
 
-BUDGET = 4_000
+BUDGET = 3_000
 """Joint env steps of training."""
 SEED = 0
 EVAL_SEEDS = range(10_000, 10_020)
@@ -30,10 +30,11 @@ def episode_reward(env: gym.Env, act, seed: int) -> tuple[float, int]:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)
 def test_mqlc_beats_random_on_sparse():
     env = gym.make("MultiAgentHighway-v0", scenario="sparse")
     start = time.time()
-    model = MQLC("MultiAgentHighway", env, seed=SEED, verbose=0)
+    model = MQLC("MultiAgentHighway", env, seed=SEED, verbose=1)
     model.learn(BUDGET)
     train_s = time.time() - start
     eval_env = gym.make("MultiAgentHighway-v0", scenario="sparse")

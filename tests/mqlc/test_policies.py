@@ -102,3 +102,14 @@ def test_policy_predict_uses_the_arbiter():
         assert policy.individual_q is not policy.individual_q_target
         assert policy.individual_q.features_extractor is not policy.individual_q_target.features_extractor
         assert policy.global_q.features_extractor is not policy.individual_q.features_extractor
+
+
+def test_global_head_subset_equals_full_head():
+    policy = MQLCPolicy(joint_box(3), spaces.MultiDiscrete([5, 5, 5]), lambda _: 1e-3, net_arch=[8])
+    obs = th.rand(4, 3, 5, 5) * 2 - 1
+    obs[..., 0] = 1.0
+    allowed = th.rand(4, 125) < 0.1
+    with th.no_grad():
+        full, subset = policy.global_q(obs), policy.global_q.forward_subset(obs, allowed)
+    assert th.allclose(subset[allowed], full[allowed], atol=1e-6)
+    assert th.isinf(subset[~allowed]).all()
