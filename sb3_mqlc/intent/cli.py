@@ -25,6 +25,7 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     collect.add_argument("--policy", default="random_idle", choices=["random_idle", "random"],
                          help="AV driving policy: IDLE with prob --idle-prob, else uniform available action")
     collect.add_argument("--idle-prob", type=float, default=0.5)
+    collect.add_argument("--config", default=None, help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
     collect.add_argument("--out", required=True, help="output .npz")
     collect.add_argument("--no-progress", action="store_true")
 
@@ -38,7 +39,7 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     train.add_argument("--weight-decay", type=float, default=0.0)
     train.add_argument("--val-fraction", type=float, default=0.15, help="share of episodes held out")
     train.add_argument("--patience", type=int, default=10, help="early stopping: epochs without improvement")
-    train.add_argument("--hidden", type=int, default=256)
+    train.add_argument("--hidden", type=int, default=256, help="hidden width (the paper's 256)")
     train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
     train.add_argument("--inputs", default="position_velocity", choices=["position_velocity", "position"],
@@ -64,7 +65,8 @@ def run_predictor_command(args: argparse.Namespace) -> int:
     if args.predictor_command == "collect":
         from sb3_mqlc.intent.data import collect
 
-        data = collect(args.scenario, args.episodes, args.seed, args.policy, args.idle_prob,
+        config = json.loads(args.config) if args.config else None
+        data = collect(args.scenario, args.episodes, args.seed, args.policy, args.idle_prob, config=config,
                        progress=not args.no_progress)
         path = data.save(args.out)
         print(f"wrote {len(data)} samples ({data.meta['env_steps']} env steps, {args.episodes} episodes) "
