@@ -33,7 +33,8 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     p.add_argument("--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable)
     p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
     p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
-    p.add_argument("--n-trials", type=int, default=10, help="trials this process runs")
+    p.add_argument("--n-trials", type=int, default=10,
+                   help="trials this process runs (0: only write the results of the study)")
     p.add_argument("--max-total-trials", type=int, default=None,
                    help="stop once the study holds this many trials from all workers (complete, pruned, running)")
     p.add_argument("--timesteps", type=int, default=2000, help="training budget of a trial, in joint env steps")
@@ -96,8 +97,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
     try:
-        ran = st.optimize(study, objective, n_trials=args.n_trials, max_total_trials=args.max_total_trials,
-                          n_jobs=args.n_jobs, claim_lock=lock)
+        ran = [] if args.n_trials == 0 else st.optimize(
+            study, objective, n_trials=args.n_trials, max_total_trials=args.max_total_trials, n_jobs=args.n_jobs,
+            claim_lock=lock)
     finally:
         lock.close()
     elapsed = time.time() - start
