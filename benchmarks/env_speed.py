@@ -6,8 +6,8 @@ run), so that a slower or faster moment of a shared machine hits all of them ali
 
 - ``stock``: highway-env's own ``highway-v0`` (``HighwayEnv``) with the scenario's counts on
   6 lanes, multi-agent ``DiscreteMetaAction`` and ``Kinematics`` observations (pandas), every
-  human driver ``sb3_mqlc.envs.behaviors.ConservativeVehicle`` (= highway-env's ``IDMVehicle``,
-  the only driver class one highway-v0 config can name);
+  human driver highway-env's ``IDMVehicle`` (the parameters of our ``ConservativeVehicle``; one
+  highway-v0 config can name only one driver class);
 - ``reference`` / ``fast``: ``MultiAgentHighway-v0`` with ``simulation="reference"`` (highway-env's
   own simulation code, our NumPy observation) or ``"fast"`` (``sb3_mqlc.envs.fast_sim``),
   with the same conservative drivers (``aggressive_ratio=0``), and again with the default B-GAP
@@ -41,7 +41,7 @@ def stock_env(scenario: str):
         "action": {"type": "MultiAgentAction", "action_config": {"type": "DiscreteMetaAction"}},
         "observation": {"type": "MultiAgentObservation",
                         "observation_config": {"type": "Kinematics", "vehicles_count": 5}},
-        "other_vehicles_type": "sb3_mqlc.envs.behaviors.ConservativeVehicle",
+        "other_vehicles_type": "highway_env.vehicle.behavior.IDMVehicle",
         "duration": 40, "simulation_frequency": 15, "policy_frequency": 1,
     }
     return gym.make("highway-v0", config=config).unwrapped

@@ -10,12 +10,19 @@ from __future__ import annotations
 
 from highway_env.vehicle.behavior import IDMVehicle
 
-
-class ConservativeVehicle(IDMVehicle):
-    """B-GAP's conservative driver: highway-env's IDMVehicle defaults, unchanged."""
+from sb3_mqlc.envs.fast_sim import FastIDMMixin
 
 
-class AggressiveVehicle(IDMVehicle):
+class ConservativeVehicle(FastIDMMixin, IDMVehicle):
+    """B-GAP's conservative driver: highway-env's IDMVehicle defaults, unchanged.
+
+    :class:`FastIDMMixin` gives all three driver types the bit-identical fast code paths of
+    :mod:`sb3_mqlc.envs.fast_sim` on a :class:`~sb3_mqlc.envs.fast_sim.FastRoad`
+    (``simulation="fast"``); on a plain highway-env ``Road`` they run highway-env's own code.
+    """
+
+
+class AggressiveVehicle(FastIDMMixin, IDMVehicle):
     """B-GAP's ``AggressiveCar``: hard acceleration, short gaps, impolite, quick lane changes."""
 
     ACC_MAX = 9.0

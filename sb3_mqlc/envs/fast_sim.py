@@ -8,12 +8,13 @@ whose lanes are all :class:`StraightLane` s along the +x axis (our ``MultiAgentH
 so that they compute **the same floating-point operations in the same order**, on Python floats:
 
 - :class:`FastRoad`: a per-substep lane index of the vehicles for the neighbour queries of
-  IDM/MOBIL (positions do not move while ``Road.act`` decides), and a sort-and-sweep broad phase
-  that skips only the vehicle pairs that the stock spherical pre-check would reject anyway; the
-  remaining pairs go through highway-env's own ``handle_collisions`` in the stock pair order.
-- :class:`FastMDPVehicle` and the :class:`FastIDMMixin` driver variants
-  (:data:`FAST_DRIVER_TYPES`): scalar versions of the kinematics step, the closest-lane lookup,
-  the steering and speed controllers, IDM and MOBIL.
+  IDM/MOBIL (positions do not move while ``Road.act`` decides), a sort-and-sweep broad phase and
+  a closed-form separating-axis test with a safety margin that skip only vehicle pairs which the
+  stock collision test would find neither intersecting nor about to; the remaining pairs go
+  through highway-env's own ``handle_collisions`` in the stock pair order.
+- :class:`FastMDPVehicle`, :class:`FastIDMVehicle` and :class:`FastIDMMixin` (a base of our B-GAP
+  drivers, which run the stock code on a plain :class:`Road`): scalar versions of the kinematics
+  step, the closest-lane lookup, the steering and speed controllers, IDM and MOBIL.
 
 Every scalar replacement of a NumPy call is checked against NumPy when this module is imported
 (:data:`PRIMITIVES` tells which replacement is in use); where a replacement does not reproduce
@@ -36,8 +37,6 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.controller import ControlledVehicle, MDPVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark
-
-from sb3_mqlc.envs.behaviors import AggressiveVehicle, ConservativeVehicle, VeryAggressiveVehicle
 
 if TYPE_CHECKING:
     from highway_env.road.lane import AbstractLane
@@ -499,7 +498,10 @@ class FastMDPVehicle(FastControlledMixin, MDPVehicle):
 
 
 class FastIDMMixin(FastControlledMixin):
-    """Scalar IDM and MOBIL of an :class:`IDMVehicle` subclass; put it first in the bases."""
+    """Scalar IDM and MOBIL of an :class:`IDMVehicle` subclass; put it first in the bases.
+
+    On a road that is not a :class:`FastRoad` every method runs highway-env's own code.
+    """
 
     def step(self, dt: float) -> None:
         if _fast_lanes(self) is None:
@@ -534,6 +536,8 @@ class FastIDMMixin(FastControlledMixin):
         self.action = {"steering": steering, "acceleration": acceleration}
 
     def acceleration(self, ego_vehicle: Any, front_vehicle: Any = None, rear_vehicle: Any = None) -> float:
+        if _fast_lanes(self) is None:
+            return IDMVehicle.acceleration(self, ego_vehicle, front_vehicle, rear_vehicle)
         if not ego_vehicle or not _is(ego_vehicle, Vehicle):
             return 0
         ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
@@ -552,10 +556,12 @@ class FastIDMMixin(FastControlledMixin):
         return acceleration
 
     def desired_gap(self, ego_vehicle: Any, front_vehicle: Any = None, projected: bool = True) -> float:
+        if _fast_lanes(self) is None:
+            return IDMVehicle.desired_gap(self, ego_vehicle, front_vehicle, projected)
         if projected and not (type(ego_vehicle).direction is _STOCK_DIRECTION
                               and type(ego_vehicle).velocity is _STOCK_VELOCITY
                               and type(front_vehicle).velocity is _STOCK_VELOCITY):
-            return super().desired_gap(ego_vehicle, front_vehicle, projected)
+            return IDMVehicle.desired_gap(self, ego_vehicle, front_vehicle, projected)
         d0 = self.DISTANCE_WANTED
         tau = self.TIME_WANTED
         ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
@@ -570,7 +576,9 @@ class FastIDMMixin(FastControlledMixin):
         return d0 + speed * tau + speed * dv / (2 * math.sqrt(ab))
 
     def change_lane_policy(self) -> None:
-        road = self.road
+        road = _fast_lanes(self)
+        if road is None:
+            return IDMVehicle.change_lane_policy(self)
         if self.lane_index != self.target_lane_index:
             if self.lane_index[:2] == self.target_lane_index[:2]:
                 for v in road.vehicles:
@@ -598,7 +606,9 @@ class FastIDMMixin(FastControlledMixin):
                 self.target_lane_index = lane_index
 
     def mobil(self, lane_index: LaneIndex) -> bool:
-        road = self.road
+        road = _fast_lanes(self)
+        if road is None:
+            return IDMVehicle.mobil(self, lane_index)
         new_preceding, new_following = road.neighbour_vehicles(self, lane_index)
         new_following_a = self.acceleration(ego_vehicle=new_following, front_vehicle=new_preceding)
         new_following_pred_a = self.acceleration(ego_vehicle=new_following, front_vehicle=self)
@@ -626,39 +636,18 @@ class FastIDMMixin(FastControlledMixin):
 
 
 class FastIDMVehicle(FastIDMMixin, IDMVehicle):
-    """highway-env's :class:`IDMVehicle` on the fast code paths."""
+    """highway-env's :class:`IDMVehicle` with the fast code paths."""
 
 
-class FastConservativeVehicle(FastIDMMixin, ConservativeVehicle):
-    """:class:`ConservativeVehicle` on the fast code paths."""
-
-
-class FastAggressiveVehicle(FastIDMMixin, AggressiveVehicle):
-    """:class:`AggressiveVehicle` on the fast code paths."""
-
-
-class FastVeryAggressiveVehicle(FastIDMMixin, VeryAggressiveVehicle):
-    """:class:`VeryAggressiveVehicle` on the fast code paths."""
-
-
-FAST_DRIVER_TYPES: dict[str, type[IDMVehicle]] = {
-    "conservative": FastConservativeVehicle,
-    "aggressive": FastAggressiveVehicle,
-    "very_aggressive": FastVeryAggressiveVehicle,
-}
-"""Fast variants of :data:`sb3_mqlc.envs.behaviors.DRIVER_TYPES`, same keys."""
-
-_FAST_VARIANTS: dict[type, type] = {
-    IDMVehicle: FastIDMVehicle,
-    ConservativeVehicle: FastConservativeVehicle,
-    AggressiveVehicle: FastAggressiveVehicle,
-    VeryAggressiveVehicle: FastVeryAggressiveVehicle,
-    MDPVehicle: FastMDPVehicle,
-}
+_FAST_VARIANTS: dict[type, type] = {IDMVehicle: FastIDMVehicle, MDPVehicle: FastMDPVehicle}
 
 
 def fast_variant(cls: type) -> type:
-    """The fast variant of a vehicle class (``cls`` itself where it has none, or is one already)."""
+    """The fast variant of a vehicle class (``cls`` itself where it has none, or is one already).
+
+    Our B-GAP drivers (:mod:`sb3_mqlc.envs.behaviors`) are fast already: they include
+    :class:`FastIDMMixin`, which runs the stock code wherever the road is not a :class:`FastRoad`.
+    """
     if issubclass(cls, FastVehicleMixin):
         return cls
     return _FAST_VARIANTS.get(cls, cls)

@@ -10,11 +10,12 @@ from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.controller import MDPVehicle
 
-from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv
+from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv, fast_sim
 from sb3_mqlc.envs.behaviors import DRIVER_TYPES
 from sb3_mqlc.envs.fast_sim import (
-    FAST_DRIVER_TYPES,
     PRIMITIVES,
+    FastIDMMixin,
+    FastIDMVehicle,
     FastMDPVehicle,
     FastRoad,
     _surely_apart,
@@ -96,23 +97,39 @@ def test_simulation_option():
     env.reset(seed=0)
     assert all(type(v) is FastMDPVehicle for v in env.controlled_vehicles)
     humans = [v for v in env.road.vehicles if v not in env.controlled_vehicles]
-    assert all(type(v) in FAST_DRIVER_TYPES.values() for v in humans)
-    assert all(isinstance(v, tuple(DRIVER_TYPES.values())) for v in humans)
+    assert all(type(v) in DRIVER_TYPES.values() for v in humans)
     ref = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "reference"})
     ref.reset(seed=0)
     assert all(type(v) is MDPVehicle for v in ref.controlled_vehicles)
+    assert all(type(v) in DRIVER_TYPES.values() for v in ref.road.vehicles if v not in ref.controlled_vehicles)
 
 
-def test_fast_driver_types_keep_parameters():
-    assert set(FAST_DRIVER_TYPES) == set(DRIVER_TYPES)
-    for key, cls in DRIVER_TYPES.items():
-        fast = FAST_DRIVER_TYPES[key]
-        assert issubclass(fast, cls) and fast_variant(cls) is fast and fast_variant(fast) is fast
-        for name in ("ACC_MAX", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "DISTANCE_WANTED", "TIME_WANTED",
-                     "DELTA", "POLITENESS", "LANE_CHANGE_MIN_ACC_GAIN", "LANE_CHANGE_MAX_BRAKING_IMPOSED",
-                     "LANE_CHANGE_DELAY", "MAX_SPEED"):
-            assert getattr(fast, name) == getattr(cls, name)
+def test_fast_variants():
+    for cls in DRIVER_TYPES.values():
+        assert issubclass(cls, FastIDMMixin) and fast_variant(cls) is cls
+    assert fast_variant(IDMVehicle) is FastIDMVehicle and fast_variant(MDPVehicle) is FastMDPVehicle
     assert set(PRIMITIVES) >= {"sin", "cos", "tan", "arctan", "arcsin", "power", "square", "dot"}
+
+
+def test_reference_mode_runs_stock_code(monkeypatch):
+    """With simulation="reference" none of the fast code paths is entered."""
+    def boom(*args, **kwargs):
+        raise AssertionError("fast code path used in reference mode")
+
+    for name in ("_steer", "_is_reachable"):
+        monkeypatch.setattr(fast_sim.FastControlledMixin, name, boom)
+    monkeypatch.setattr(fast_sim, "_surely_apart", boom)
+    monkeypatch.setattr(fast_sim, "_wrap_to_pi", boom)
+    monkeypatch.setattr(fast_sim, "_pow", boom)
+    monkeypatch.setattr(fast_sim, "_square", boom)
+    env = MultiAgentHighwayEnv("normal", config={"duration": 3, "simulation": "reference"})
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.array([1, 0, 2]))
+    with pytest.raises(AssertionError, match="fast code path"):
+        fast_env = MultiAgentHighwayEnv("normal", config={"duration": 3})
+        fast_env.reset(seed=0)
+        fast_env.step(np.array([1, 0, 2]))
 
 
 def random_scene(seed: int, count: int = 30) -> FastRoad:
