@@ -44,6 +44,8 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
     assert len(study.trials) == 3
     assert [(t.number, t.state, t.params) for t in study.trials[:2]] == first
     assert "the study holds 3" in capsys.readouterr().out
+    _tune(tmp_path, "--n-trials", "0")  # results only
+    assert "ran 0 trials" in capsys.readouterr().out
 
     # the best parameters round-trip into `sb3-mqlc train --hyperparams`
     best = yaml.safe_load((out / "best_hyperparams.yml").read_text())
@@ -133,3 +135,18 @@ def test_bad_arguments_are_rejected(tmp_path):
         create_sampler("grid")
     with pytest.raises(ValueError, match="unknown pruner"):
         create_pruner("hyperband")
+
+
+def test_threads_share_the_cap_exactly(tmp_path):
+    import time
+
+    def objective(trial):
+        time.sleep(0.05 * (trial.number % 3))
+        return trial.suggest_float("x", 0, 1)
+
+    storage = str(tmp_path / "threads.log")
+    study = create_study(storage, "threads")
+    lock = ClaimLock(storage, "threads")
+    ran = optimize(study, objective, n_trials=10, max_total_trials=5, n_jobs=3, claim_lock=lock)
+    assert len(ran) == 5 and sorted(t.number for t in study.trials) == list(range(5))
+    assert all(t.state == TrialState.COMPLETE for t in study.trials)
