@@ -428,6 +428,8 @@ def save_plots(study: optuna.Study, out: str | os.PathLike) -> dict[str, str]:
         try:
             with optuna_experimental_quiet():
                 ax = plot(study)
+            if name == "optimization_history" and hasattr(ax, "set_ylabel"):
+                ax.set_ylabel("mean Reward (validation episodes)")
             fig = ax.figure if hasattr(ax, "figure") else ax.flat[0].figure
             fig.set_size_inches(8, 5)
             fig.tight_layout()
