@@ -1,12 +1,12 @@
 """MQLC's cost: wall-clock per joint env step against SB3 DQN, and ``predict`` time.
 
-1. Training: MQLC (``"MultiAgentHighway"`` policy, Table 3 defaults: a gradient step on both
-   networks every joint step) and SB3 ``DQN("MlpPolicy")`` through ``AgentVecEnv`` with B-GAP's
+1. Training: MQLC (``"MultiAgentHighway"`` policy, its defaults: a gradient step on both networks
+   every 4 joint steps) and SB3 ``DQN("MlpPolicy")`` through ``AgentVecEnv`` with B-GAP's
    settings (``sb3_mqlc.baselines.dqn.make_dqn``), each on its own ``normal`` env, for the same
    budget in joint env steps. The budget is run in interleaved rounds (a chunk of MQLC, a chunk
    of DQN, ...) so that a busier moment of a shared machine hits both alike; the ratio is
-   MQLC's seconds per joint step over DQN's. ``--dqn-train-freq 1`` gives DQN one gradient step
-   per joint step too (SB3's default is one per 4 env steps).
+   MQLC's seconds per joint step over DQN's. ``--mqlc-train-freq 1 --dqn-train-freq 1`` compares
+   one gradient step per joint step for both.
 2. ``predict`` on ``dense`` (5 agents, top-2: at most 2^5 = 32 candidates): the network time
    (``MQLCPolicy._predict`` on a ready tensor: individual Q of the 5 agents, urgency, global Q,
    arbitration) and the full ``model.predict`` from a NumPy observation, median over repeats.
@@ -34,8 +34,11 @@ from sb3_mqlc.baselines.dqn import make_dqn
 from sb3_mqlc.envs import make_joint_vec_env
 
 
-def training_speed(scenario: str, joint_steps: int, rounds: int, seed: int, dqn_train_freq: int | None) -> dict:
-    mqlc = MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed)
+def training_speed(
+    scenario: str, joint_steps: int, rounds: int, seed: int, dqn_train_freq: int | None, mqlc_train_freq: int | None
+) -> dict:
+    mqlc_kwargs = {} if mqlc_train_freq is None else {"train_freq": mqlc_train_freq}
+    mqlc = MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed, **mqlc_kwargs)
     overrides = {} if dqn_train_freq is None else {"train_freq": dqn_train_freq}
     dqn = make_dqn(make_joint_vec_env(scenario, seed=seed + 1), seed=seed, **overrides)
     n_agents = dqn.get_env().n_agents
@@ -107,7 +110,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--dqn-train-freq", type=int, default=None)
+    parser.add_argument("--dqn-train-freq", type=int, default=None, help="default: make_dqn's (SB3's 4)")
+    parser.add_argument("--mqlc-train-freq", type=int, default=None, help="default: MQLC's (4)")
     parser.add_argument("--skip-training", action="store_true")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
@@ -119,7 +123,9 @@ def main() -> None:
           f"product): network {pred['network_ms']:.3f} ms, model.predict {pred['predict_ms']:.3f} ms (median)")
     if args.skip_training:
         return
-    train = training_speed(args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq)
+    train = training_speed(
+        args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq, args.mqlc_train_freq
+    )
     print(f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "
           f"rounds: MQLC {train['mqlc_ms_per_step']:.1f} ms/step ({train['mqlc_updates']} updates), DQN "
           f"{train['dqn_ms_per_step']:.1f} ms/step ({train['dqn_updates']} updates); ratio MQLC/DQN "

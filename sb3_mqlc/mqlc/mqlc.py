@@ -59,7 +59,8 @@ class MQLC(OffPolicyAlgorithm):
     :param batch_size: joint transitions per gradient step (each gives N agent transitions)
     :param tau: soft update coefficient of the targets (1: hard update)
     :param gamma: discount factor
-    :param train_freq: update the model every ``train_freq`` steps (or ``(n, "episode")``)
+    :param train_freq: update the model every ``train_freq`` env steps (or ``(n, "episode")``); 4 as
+        SB3's DQN and the project's DQN baseline (the paper does not say)
     :param gradient_steps: gradient steps per update (-1: as many as env steps collected)
     :param replay_buffer_class: replay buffer class (default :class:`JointReplayBuffer`); it must
         provide ``agent_rewards`` in its samples
@@ -112,7 +113,7 @@ class MQLC(OffPolicyAlgorithm):
         batch_size: int = 32,
         tau: float = 1.0,
         gamma: float = 0.8,
-        train_freq: int | tuple[int, str] = 1,
+        train_freq: int | tuple[int, str] = 4,
         gradient_steps: int = 1,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,

@@ -1,6 +1,7 @@
 """Learning check (slow, excluded from CI): MQLC clearly beats a random policy on ``sparse``.
 
 Run: ``pytest -m slow tests/mqlc/test_learning.py -s`` (about 15-25 minutes on 2 busy cores).
+Measured figures are in docs/mqlc.md.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import pytest
 
 from sb3_mqlc import MQLC
 
-BUDGET = 3_000
+BUDGET = 5_000
 """Joint env steps of training."""
 SEED = 0
+SETTINGS = {"train_freq": 1}
+"""Table 3 defaults, but one gradient step per joint step instead of one per 4 (MQLC's default)."""
 EVAL_SEEDS = range(10_000, 10_020)
 """20 evaluation episodes, seeds disjoint from training."""
 
@@ -34,7 +37,7 @@ def episode_reward(env: gym.Env, act, seed: int) -> tuple[float, int]:
 def test_mqlc_beats_random_on_sparse():
     env = gym.make("MultiAgentHighway-v0", scenario="sparse")
     start = time.time()
-    model = MQLC("MultiAgentHighway", env, seed=SEED, verbose=1)
+    model = MQLC("MultiAgentHighway", env, seed=SEED, verbose=1, **SETTINGS)
     model.learn(BUDGET)
     train_s = time.time() - start
     eval_env = gym.make("MultiAgentHighway-v0", scenario="sparse")

@@ -10,6 +10,7 @@ from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_mqlc import MQLC, QCOMBO
@@ -165,11 +166,11 @@ def test_subproc_vec_env_two_envs():
 def test_callbacks_progress_bar_evaluate_policy(tiny_env, tmp_path):
     model = MQLC("MlpPolicy", tiny_env, **small("MlpPolicy"))
     model.set_logger(configure(str(tmp_path / "log"), ["csv"]))
-    eval_cb = EvalCallback(make_tiny_env(), eval_freq=40, n_eval_episodes=1, log_path=str(tmp_path / "eval"))
+    eval_cb = EvalCallback(Monitor(make_tiny_env()), eval_freq=40, n_eval_episodes=1, log_path=str(tmp_path / "eval"))
     ckpt_cb = CheckpointCallback(save_freq=40, save_path=str(tmp_path / "ckpt"))
     model.learn(80, callback=[eval_cb, ckpt_cb], progress_bar=True)
     assert list((tmp_path / "ckpt").glob("*.zip")) and (tmp_path / "eval" / "evaluations.npz").exists()
-    mean, _ = evaluate_policy(model, make_tiny_env(), n_eval_episodes=2)
+    mean, _ = evaluate_policy(model, Monitor(make_tiny_env()), n_eval_episodes=2)
     assert np.isfinite(mean)
 
 
