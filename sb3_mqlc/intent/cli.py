@@ -41,6 +41,7 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     train.add_argument("--patience", type=int, default=10, help="early stopping: epochs without improvement")
     train.add_argument("--hidden", type=int, default=256, help="hidden width (the paper's 256)")
     train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
+    train.add_argument("--no-skip", action="store_true", help="gcn_gru only: no skip of the node features")
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
     train.add_argument("--inputs", default="position_velocity", choices=["position_velocity", "position"],
                        help="node features per frame (see GCNGRUPredictor)")
@@ -80,7 +81,7 @@ def run_predictor_command(args: argparse.Namespace) -> int:
         data = TrajectoryDataset.concatenate([TrajectoryDataset.load(p) for p in args.data])
         kwargs = {"hidden": args.hidden, "residual": not args.no_residual, "inputs": args.inputs}
         if args.kind == "gcn_gru":
-            kwargs["readout"] = args.readout
+            kwargs["readout"], kwargs["skip"] = args.readout, not args.no_skip
         config = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                              weight_decay=args.weight_decay, val_fraction=args.val_fraction,
                              patience=args.patience, seed=args.seed, device=args.device,

@@ -212,27 +212,30 @@ class GCNGRUPredictor(NeuralPredictor):
     :param readout: ``"flatten"`` (concatenate the V node embeddings before the FC, which keeps
         which vehicle is which) or ``"mean"`` (masked mean-pool, the authors' code)
     :param radius: edge radius in scaled units
+    :param skip: concatenate each node's input features to its GCN embedding before the readout,
+        so the neighbourhood averaging of the GCN does not blur a vehicle's own motion
     """
 
     name = "gcn_gru"
 
     def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
                  residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity",
-                 readout: str = "flatten", radius: float = 0.3) -> None:
+                 readout: str = "flatten", radius: float = 0.3, skip: bool = True) -> None:
         super().__init__(vehicles, history_length, hidden, horizon, residual, dt, inputs)
         if readout not in ("flatten", "mean"):
             raise ValueError(f"readout must be 'flatten' or 'mean', got {readout!r}")
-        self.readout, self.radius = readout, float(radius)
+        self.readout, self.radius, self.skip = readout, float(radius), bool(skip)
         h = self.hidden
         self.gcn1, self.gcn2 = nn.Linear(self.in_features, h), nn.Linear(h, h)
-        self.fc1 = nn.Linear(h * (self.vehicles if readout == "flatten" else 1), h)
+        node = h + (self.in_features if self.skip else 0)
+        self.fc1 = nn.Linear(node * (self.vehicles if readout == "flatten" else 1), h)
         self.gru = nn.GRU(h, h, batch_first=True)
         self.fc2 = nn.Linear(h, self.vehicles * 2)
         nn.init.zeros_(self.fc2.weight)
         nn.init.zeros_(self.fc2.bias)
 
     def config(self) -> dict[str, Any]:
-        return {**super().config(), "readout": self.readout, "radius": self.radius}
+        return {**super().config(), "readout": self.readout, "radius": self.radius, "skip": self.skip}
 
     def network(self, x, mask):
         b, t, v, _ = x.shape
@@ -240,8 +243,10 @@ class GCNGRUPredictor(NeuralPredictor):
         adj = dense_gcn_adjacency(x[..., :2], m, self.radius)
         h = torch.relu(adj @ self.gcn1(x))
         h = torch.relu(adj @ self.gcn2(h)) * m[..., None]
+        if self.skip:
+            h = torch.cat([h, x], dim=-1)
         if self.readout == "flatten":
-            h = h.reshape(b, t, v * self.hidden)
+            h = h.reshape(b, t, -1)
         else:
             h = h.sum(-2) / m.sum(-1, keepdim=True).clamp(min=1.0)
         h = torch.relu(self.fc1(h))
