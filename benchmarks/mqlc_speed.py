@@ -9,7 +9,8 @@
    one gradient step per joint step for both.
 2. ``predict`` on ``dense`` (5 agents, top-2: at most 2^5 = 32 candidates): the network time
    (``MQLCPolicy._predict`` on a ready tensor: individual Q of the 5 agents, urgency, global Q,
-   arbitration) and the full ``model.predict`` from a NumPy observation, median over repeats.
+   arbitration) as wall-clock median and as thread CPU time (what it costs when the machine is
+   shared), and the full ``model.predict`` from a NumPy observation.
 
     python benchmarks/mqlc_speed.py --joint-steps 600 --rounds 6 --threads 1
 
@@ -73,10 +74,12 @@ def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
     with th.no_grad():
         for _ in range(10):
             policy._predict(tensor, deterministic=True)
+        cpu_start = time.thread_time()
         for _ in range(repeats):
             start = time.perf_counter()
             policy._predict(tensor, deterministic=True)
             network.append(time.perf_counter() - start)
+        network_cpu = (time.thread_time() - cpu_start) / repeats
     for _ in range(repeats):
         start = time.perf_counter()
         model.predict(obs, deterministic=True)
@@ -86,6 +89,7 @@ def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
         "n_agents": model.n_agents,
         "candidates": candidates,
         "network_ms": 1000 * statistics.median(network),
+        "network_cpu_ms": 1000 * network_cpu,
         "predict_ms": 1000 * statistics.median(full),
     }
 
@@ -120,7 +124,8 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one tiny torch op: {tiny_op_us():.1f} us")
     pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
     print(f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
-          f"product): network {pred['network_ms']:.3f} ms, model.predict {pred['predict_ms']:.3f} ms (median)")
+          f"product): network {pred['network_ms']:.3f} ms wall (median) / {pred['network_cpu_ms']:.3f} ms CPU "
+          f"(mean thread time), model.predict {pred['predict_ms']:.3f} ms wall (median)")
     if args.skip_training:
         return
     train = training_speed(
