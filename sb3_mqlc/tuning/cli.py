@@ -90,9 +90,10 @@ def cmd_tune(args: argparse.Namespace) -> None:
         sampler=st.create_sampler(args.sampler, seed=args.seed, n_startup_trials=args.n_startup_trials),
         pruner=st.create_pruner(args.pruner, n_evaluations=args.n_evaluations, n_startup_trials=args.n_startup_trials),
     )
-    study.set_user_attr("command", " ".join(["sb3-mqlc", *sys.argv[1:]]) if sys.argv else "sb3-mqlc tune")
-    for key in ("algo", "scenario", "timesteps", "n_evaluations", "n_eval_episodes"):
-        study.set_user_attr(key, getattr(args, key))
+    if args.n_trials > 0:  # what the study is about, for whoever loads it later
+        study.set_user_attr("command", " ".join(["sb3-mqlc", *sys.argv[1:]]) if sys.argv else "sb3-mqlc tune")
+        for key in ("algo", "scenario", "timesteps", "n_evaluations", "n_eval_episodes"):
+            study.set_user_attr(key, getattr(args, key))
     print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
