@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Set up (scripts/setup.sh), start a loopback PostgreSQL for the shared-study test, lint, run the tests.
+# Extra arguments go to pytest, e.g. `bash scripts/test.sh -m slow`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+# PostgreSQL on 127.0.0.1 for the shared Optuna study test (tests/tuning/test_postgres.py)
+if SB3_MQLC_TEST_POSTGRES_URL="$(bash scripts/start_postgres.sh)"; then
+  export SB3_MQLC_TEST_POSTGRES_URL
+  trap 'bash scripts/start_postgres.sh --stop >/dev/null 2>&1 || true' EXIT
+else
+  unset SB3_MQLC_TEST_POSTGRES_URL
+  echo "PostgreSQL unavailable: tests/tuning/test_postgres.py will report why it skips"
+fi
+.venv/bin/ruff check .
+.venv/bin/python -m pytest "$@"
