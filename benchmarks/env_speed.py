@@ -17,6 +17,9 @@ run), so that a slower or faster moment of a shared machine hits all of them ali
 (``sb3_mqlc.envs.make_joint_vec_env``), interleaved in rounds.
 
     python benchmarks/env_speed.py --steps 40 --scenarios sparse normal dense
+
+Steps/s are reported by this process's CPU time (what one core delivers, robust to other load on
+a shared machine) and by the wall clock.
     python benchmarks/env_speed.py --vec --scenarios normal --steps 200
 """
 
@@ -66,10 +69,14 @@ def make_variant(name: str, scenario: str):
     return our_env(scenario, simulation, bool(bgap)), False
 
 
-def bench_scenario(scenario: str, steps: int, seed: int, variants: tuple[str, ...]) -> dict[str, float]:
+def bench_scenario(
+    scenario: str, steps: int, seed: int, variants: tuple[str, ...]
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Steps per second of each variant, by this process's CPU time and by the wall clock."""
     envs = {name: make_variant(name, scenario) for name in variants}
     n = next(iter(envs.values()))[0].config["controlled_vehicles"]
     elapsed = dict.fromkeys(envs, 0.0)
+    cpu = dict.fromkeys(envs, 0.0)
     episodes = dict.fromkeys(envs, 0)
     for env, _ in envs.values():
         env.reset(seed=seed)
@@ -77,13 +84,14 @@ def bench_scenario(scenario: str, steps: int, seed: int, variants: tuple[str, ..
     for _ in range(steps):
         joint = rng.integers(0, 5, n)
         for name, (env, stock) in envs.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             _, _, terminated, truncated, _ = env.step(tuple(int(a) for a in joint) if stock else joint)
             if terminated or truncated:
                 episodes[name] += 1
                 env.reset(seed=seed + episodes[name])
             elapsed[name] += time.perf_counter() - start
-    return {name: steps / elapsed[name] for name in envs}
+            cpu[name] += time.process_time() - start_cpu
+    return {name: steps / cpu[name] for name in envs}, {name: steps / elapsed[name] for name in envs}
 
 
 def bench_vec(scenario: str, steps: int, n_envs: int, seed: int, rounds: int = 4) -> dict[str, float]:
@@ -126,6 +134,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
           f"steps={args.steps}, seed={args.seed}")
     if args.vec:
+        print(f"wall clock, {args.n_envs} envs (env steps/s = joint env steps of all envs together)\n")
         print(f"| scenario | DummyVecEnv({args.n_envs}) steps/s | SubprocVecEnv({args.n_envs}) steps/s | speed-up |")
         print("|---|---|---|---|")
         for scenario in args.scenarios:
@@ -138,13 +147,18 @@ def main(argv: list[str] | None = None) -> None:
     ratios = [("fast", "stock"), ("fast", "reference"), ("fast_bgap", "stock"), ("fast_bgap", "reference_bgap")]
     ratios = [(a, b) for a, b in ratios if a in variants and b in variants]
     ratio_header = " | ".join(f"{a} / {b}" for a, b in ratios)
-    print(f"| scenario | {header} | {ratio_header} |")
-    print("|---|" + "---|" * (len(variants) + len(ratios)))
-    for scenario in args.scenarios:
-        r = bench_scenario(scenario, args.steps, args.seed, variants)
-        cells = " | ".join(f"{r[v]:.1f}" for v in variants)
-        ratio_cells = " | ".join(f"{r[a] / r[b]:.1f}x" for a, b in ratios)
-        print(f"| {scenario} | {cells} | {ratio_cells} |", flush=True)
+    results = {}
+    for clock in ("CPU time", "wall clock"):
+        print(f"\n{clock}:\n" if clock != "CPU time" else "\nCPU time of this process (one core):\n")
+        print(f"| scenario | {header} | {ratio_header} |")
+        print("|---|" + "---|" * (len(variants) + len(ratios)))
+        for scenario in args.scenarios:
+            if scenario not in results:
+                results[scenario] = bench_scenario(scenario, args.steps, args.seed, variants)
+            r = results[scenario][0 if clock == "CPU time" else 1]
+            cells = " | ".join(f"{r[v]:.1f}" for v in variants)
+            ratio_cells = " | ".join(f"{r[a] / r[b]:.1f}x" for a, b in ratios)
+            print(f"| {scenario} | {cells} | {ratio_cells} |", flush=True)
 
 
 if __name__ == "__main__":
