@@ -89,6 +89,11 @@ def test_fast_matches_reference_all_aggressive():
     run_pair("dense", 7, {"duration": 10, "aggressive_ratio": 1.0})
 
 
+def test_fast_matches_reference_with_trajectories_and_intention():
+    """show_trajectories (vehicle histories) and an intention predictor fed by the trajectories."""
+    run_pair("normal", 3, {"duration": 5, "show_trajectories": True, "intention": "constant_velocity"})
+
+
 def test_simulation_option():
     assert MultiAgentHighwayEnv.default_config()["simulation"] == "fast"
     with pytest.raises(ValueError, match="simulation"):
