@@ -235,7 +235,10 @@ def cmd_record(args: argparse.Namespace) -> None:
         policy = RandomAgent.from_env(env, seed=args.seed)
         env.close()
     else:
-        policy = spec.model_class.load(args.model, device="cpu")
+        from sb3_mqlc.envs import make_joint_vec_env
+
+        venv = make_joint_vec_env(args.scenario, n_envs=1, seed=0, config=config)
+        policy = spec.model_class.load(args.model, env=venv, device="cpu")
         if hasattr(policy, "urgency_threshold"):
             threshold = policy.urgency_threshold if threshold is None else threshold
             urgency_config = getattr(policy.policy, "urgency_config", None)

@@ -16,7 +16,8 @@ experiment folder gets:
 - ``curves.csv``: every periodic evaluation (row, seed, joint step, mean length / speed / reward);
 - ``table.md``: Table 5's layout, Length / Speed / Reward as mean and 95 % CI over training seeds
   (Student t on the per-seed means), the command and settings above it;
-- ``curves.png``: mean reward over the training seeds with a min-max band, one line per row.
+- ``curves.png``: mean reward over the training seeds with a min-max band, one line per row; every
+  point of every curve is evaluated on the same ``curve_episodes`` fixed seeds (1 500 000, ...).
 """
 
 from __future__ import annotations
@@ -57,8 +58,8 @@ class RunSpec:
     :param joint_steps: training budget in joint env steps
     :param eval_episodes: final evaluation episodes (seeds ``eval_seeds(eval_episodes)``)
     :param n_envs: parallel joint envs for training (DummyVecEnv)
-    :param eval_points: periodic evaluations during training (at 0, T/k, ..., (k-1)T/k; the final
-        evaluation is the curve's last point, at T)
+    :param eval_points: periodic evaluations during training (at 0, T/k, ..., (k-1)T/k, and the
+        final model at T), each on the same ``curve_episodes`` seeds (0: no curve)
     :param curve_episodes: episodes of each periodic evaluation
     :param config: env config overrides (the algorithm's own, e.g. MQLC's intention, go on top)
     :param env_overrides: env config applied last (e.g. the predictor comparison's ``intention``)
@@ -128,12 +129,17 @@ def _summary_point(joint_step: int, episodes: Sequence[EpisodeMetrics]) -> dict[
     }
 
 
+def curve_seeds(spec: RunSpec) -> list[int]:
+    """The fixed seeds of every periodic evaluation of a run (the same at every point)."""
+    return eval_seeds(spec.curve_episodes, offset=CURVE_SEED_OFFSET) if spec.curve_episodes > 0 else []
+
+
 def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: list, position: int | None):
     """An SB3 callback: periodic evaluation on fixed seeds (the curve) and a joint-step progress bar."""
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
-    seeds = eval_seeds(spec.curve_episodes, offset=CURVE_SEED_OFFSET)
+    seeds = curve_seeds(spec)
     every = max(spec.joint_steps // max(spec.eval_points, 1), 1)
 
     class CurveCallback(BaseCallback):
@@ -196,9 +202,11 @@ def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_mo
     episodes = evaluate(model, eval_env, eval_seeds(spec.eval_episodes))
     eval_seconds = time.time() - start
     final = _summary_point(spec.joint_steps, episodes)
-    if not algo.trainable:  # nothing changes during "training": a flat curve
-        curve.append({**final, "joint_steps": 0})
-    curve.append(final)
+    if spec.eval_points > 0:  # the curve's last point: the final model on the curve's own seeds
+        last = _summary_point(spec.joint_steps, evaluate(model, eval_env, curve_seeds(spec)))
+        if not algo.trainable:  # nothing changes during "training": a flat curve
+            curve.append({**last, "joint_steps": 0})
+        curve.append(last)
     if save_model and algo.trainable:
         model.save(run_dir / "model.zip")
     venv.close()
@@ -210,6 +218,8 @@ def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_mo
         "env_config": env_config,
         "episodes": [e.as_dict() for e in episodes],
         "curve": curve,
+        "curve_seeds": curve_seeds(spec),
+        "final": final,
         "train_seconds": train_seconds,
         "eval_seconds": eval_seconds,
         "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -306,7 +316,8 @@ class Experiment:
         write_episodes_csv(self.results, self.out / "episodes.csv")
         write_curves_csv(self.results, self.out / "curves.csv")
         (self.out / "table.md").write_text(self.markdown())
-        curves = {row: [r["curve"] for s, r in self.results.items() if s.row == row] for row in self.rows()}
+        curves = {row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]]
+                  for row in self.rows()}
         curves = {row: c for row, c in curves.items() if c}
         if curves:
             plot_curves(curves, self.out / "curves.png", title=self.title)

@@ -32,6 +32,7 @@ def test_runner_writes_csv_table_png_and_skips_finished_runs(tmp_path, monkeypat
     assert (tmp_path / "curves.png").stat().st_size > 1000
     result = json.loads((runs[1].run_dir(tmp_path) / "result.json").read_text())
     assert [p["joint_steps"] for p in result["curve"]] == [0, 6, 12]
+    assert result["curve_seeds"] == [1_500_000] and result["final"]["joint_steps"] == 12
     assert (runs[1].run_dir(tmp_path) / "model.zip").exists()
 
     def fail(*args, **kwargs):
