@@ -195,11 +195,24 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
         """``(B, T_P, V, in_features)`` node features -> ``(B, V * 2)`` correction [m]."""
         raise NotImplementedError
 
+    inference_threads: int | None = 1
+    """torch CPU threads while :meth:`predict` runs (restored afterwards; ``None``: leave as is). The
+    env predicts a batch of N agents per step: extra threads only add synchronisation, which on a
+    busy CPU made one prediction 50x slower (139 ms against 2.5 ms on the shared 2-core machine)."""
+
     def _predict(self, hist, mask):
         param = next(self.parameters())
-        with torch.no_grad():
-            out = self(torch.as_tensor(hist, dtype=param.dtype, device=param.device),
-                       torch.as_tensor(mask, device=param.device))
+        threads = torch.get_num_threads()
+        switch = self.inference_threads is not None and threads != self.inference_threads
+        if switch:
+            torch.set_num_threads(self.inference_threads)
+        try:
+            with torch.no_grad():
+                out = self(torch.as_tensor(hist, dtype=param.dtype, device=param.device),
+                           torch.as_tensor(mask, device=param.device))
+        finally:
+            if switch:
+                torch.set_num_threads(threads)
         return out.cpu().numpy().astype(np.float64)
 
 

@@ -136,3 +136,18 @@ def test_early_stopping_stops_and_config_is_checked():
         TrainConfig(val_fraction=1.0)
     with pytest.raises(ValueError, match="only learned"):
         train_predictor("polynomial", data, config)
+
+
+def test_predict_runs_on_one_thread_and_restores_the_setting():
+    p = GCNGRUPredictor(vehicles=2, history_length=2, hidden=4)
+    torch.set_num_threads(2)  # the autouse fixture restores the session's setting afterwards
+    seen = []
+    original = p.network
+
+    def spy(x, mask):
+        seen.append(torch.get_num_threads())
+        return original(x, mask)
+
+    p.network = spy
+    p.predict(np.zeros((2, 2, 2)))
+    assert seen == [1] and torch.get_num_threads() == 2
