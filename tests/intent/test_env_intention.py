@@ -108,3 +108,15 @@ def test_collect_records_targets_one_step_ahead(tmp_path):
     assert again.meta == data.meta
     rest, held = again.split_episodes(0.5, seed=0)
     assert len(rest) + len(held) == len(again) and not set(rest.episodes) & set(held.episodes)
+
+
+def test_mqlc_learns_and_predicts_on_the_seven_feature_observation():
+    from sb3_mqlc import MQLC
+
+    env = make("gcn_gru", duration=6)
+    model = MQLC("MultiAgentHighway", env, learning_starts=10, batch_size=8, buffer_size=100, seed=0)
+    model.learn(30)
+    obs, _ = env.reset(seed=1)
+    action, _ = model.predict(obs, deterministic=True)
+    assert obs.shape == (2, 5, 7) and action.shape == (2,)
+    env.close()
