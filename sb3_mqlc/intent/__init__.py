@@ -4,6 +4,8 @@ Imports flow ``common <- intent <- envs``: nothing here imports :mod:`sb3_mqlc.e
 level (data collection imports it inside its functions). See ``docs/intention.md``.
 """
 
+from sb3_mqlc.intent.data import TrajectoryDataset, collect
+from sb3_mqlc.intent.evaluation import displacement_errors
 from sb3_mqlc.intent.features import IntentionFeatures
 from sb3_mqlc.intent.history import AgentHistories, AgentHistory
 from sb3_mqlc.intent.predictors import (
@@ -15,6 +17,7 @@ from sb3_mqlc.intent.predictors import (
     TrajectoryPredictor,
     make_predictor,
 )
+from sb3_mqlc.intent.training import TrainConfig, train_predictor
 from sb3_mqlc.intent.weights import (
     DEFAULT_WEIGHTS,
     INTENTION_NAMES,
@@ -35,10 +38,15 @@ __all__ = [
     "LSTMPredictor",
     "NeuralPredictor",
     "PolynomialPredictor",
+    "TrainConfig",
+    "TrajectoryDataset",
     "TrajectoryPredictor",
+    "collect",
+    "displacement_errors",
     "load_predictor",
     "make_predictor",
     "resolve_predictor",
     "save_predictor",
+    "train_predictor",
     "validate_intention",
 ]
