@@ -35,15 +35,36 @@ def align_curves(curves: Sequence[Sequence[dict]], metric: str = "reward") -> tu
 
 
 def plot_curves(curves: dict[str, Sequence[Sequence[dict]]], path: str | Path, metric: str = "reward",
-                title: str = "", ylabel: str | None = None) -> Path:
-    """Mean over seeds with a min-max band, one line per row; saved as PNG at ``path``."""
+                title: str = "", ylabel: str | None = None,
+                finals: dict[str, Sequence[float]] | None = None) -> Path:
+    """Mean over seeds with a min-max band, one line per row; saved as PNG at ``path``.
+
+    :param finals: optional per-seed final-evaluation means per row, drawn as a second panel
+        (mean and min-max over seeds)
+    """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    if finals:
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4), dpi=120, gridspec_kw={"width_ratios": [1.7, 1]})
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    colors = {}
     for i, (row, runs) in enumerate(curves.items()):
         steps, values = align_curves(runs, metric)
-        color = plt.cm.tab10(i % 10)
+        color = colors[row] = plt.cm.tab10(i % 10)
         ax.plot(steps, values.mean(axis=0), color=color, label=f"{row} ({len(runs)} seeds)", lw=1.8)
-        ax.fill_between(steps, values.min(axis=0), values.max(axis=0), color=color, alpha=0.15, lw=0)
+        ax.fill_between(steps, values.min(axis=0), values.max(axis=0), color=color, alpha=0.08, lw=0)
+    if finals:
+        rows = list(finals)
+        means = [float(np.mean(finals[r])) for r in rows]
+        lo = [max(m - float(np.min(finals[r])), 0.0) for m, r in zip(means, rows)]
+        hi = [max(float(np.max(finals[r])) - m, 0.0) for m, r in zip(means, rows)]
+        y = np.arange(len(rows))[::-1]
+        bx.barh(y, means, xerr=[lo, hi], color=[colors.get(r, "gray") for r in rows], alpha=0.8, capsize=3)
+        for yi, r in zip(y, rows):
+            bx.scatter(finals[r], [yi] * len(finals[r]), color="k", s=8, zorder=3)
+        bx.set_yticks(y, rows, fontsize=8)
+        bx.set_xlabel(f"final evaluation {metric} (dots: seeds, bar: min-max)", fontsize=8)
+        bx.grid(alpha=0.3, axis="x")
     ax.set_xlabel("training joint env steps")
     ax.set_ylabel(ylabel or {"reward": "evaluation episode reward", "length": "episode length [steps]",
                              "speed": "mean speed [m/s]"}.get(metric, metric))

@@ -319,8 +319,10 @@ class Experiment:
         curves = {row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]]
                   for row in self.rows()}
         curves = {row: c for row, c in curves.items() if c}
+        finals = {row: list(seed_means([r for s, r in self.results.items() if s.row == row], "reward"))
+                  for row in self.rows() if any(s.row == row for s in self.results)}
         if curves:
-            plot_curves(curves, self.out / "curves.png", title=self.title)
+            plot_curves(curves, self.out / "curves.png", title=self.title, finals=finals)
 
     def markdown(self) -> str:
         """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds."""
