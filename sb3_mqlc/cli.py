@@ -35,7 +35,9 @@ def load_hyperparams(path: str | None) -> dict:
 def cmd_train(args: argparse.Namespace) -> None:
     spec = get_algo(args.algo)
     seed = check_training_seed(args.seed)
-    config = json.loads(args.config) if args.config else None
+    if not spec.trainable:
+        raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
+    config = spec.make_env_config(json.loads(args.config) if args.config else None)
     venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=seed, config=config)
     model = spec.build(venv, seed, load_hyperparams(args.hyperparams))
     start = time.time()
@@ -48,14 +50,15 @@ def cmd_train(args: argparse.Namespace) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    config = json.loads(args.config) if args.config else None
+    spec = get_algo(args.algo)
+    config = spec.make_env_config(json.loads(args.config) if args.config else None)
     env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
-    if args.algo == "random":
-        policy = random_policy(env, seed=0)
+    if not spec.trainable:
+        policy = random_policy(env, seed=args.seed)
     else:
         if args.model is None:
             raise ValueError(f"--model is required to evaluate {args.algo!r}")
-        policy = get_algo(args.algo).model_class.load(args.model, device="cpu")
+        policy = spec.model_class.load(args.model, device="cpu")
     print(format_summary(args.algo, summarize(evaluate(policy, env, eval_seeds(args.episodes)))))
 
 
@@ -73,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")
-    ev.add_argument("--algo", default="dqn", choices=sorted(ALGOS) + ["random"])
+    ev.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
     ev.add_argument("--model", help="path of a saved model.zip")
     ev.add_argument("--episodes", type=int, default=20)
     ev.set_defaults(func=cmd_evaluate)

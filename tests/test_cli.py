@@ -36,3 +36,22 @@ def test_bad_input_is_rejected(tmp_path):
         main(["evaluate", "--algo", "dqn", "--scenario", "sparse"])
     with pytest.raises(ValueError, match="training seeds"):
         main(["train", "--out", str(tmp_path), "--seed", "-1", "--joint-steps", "1"])
+
+
+def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):
+    main(["train", "--algo", "mqlc", "--scenario", "sparse", "--config", TINY_JSON, "--joint-steps", "20",
+          "--out", str(tmp_path)])
+    from sb3_mqlc import MQLC
+
+    model = MQLC.load(tmp_path / "model.zip")
+    assert model.observation_space.shape == (2, 5, 7)  # mqlc's row runs with intention="gcn_gru"
+    main(["evaluate", "--algo", "mqlc", "--model", str(tmp_path / "model.zip"), "--scenario", "sparse",
+          "--config", TINY_JSON, "--episodes", "1"])
+    assert "1 episodes" in capsys.readouterr().out
+
+
+def test_random_needs_no_training(tmp_path, capsys):
+    with pytest.raises(ValueError, match="nothing to train"):
+        main(["train", "--algo", "random", "--out", str(tmp_path)])
+    main(["evaluate", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--episodes", "2"])
+    assert "2 episodes" in capsys.readouterr().out

@@ -1,6 +1,11 @@
 """The multi-agent highway environment, its human drivers and its SB3 adapters."""
 
-from sb3_mqlc.envs.behaviors import DRIVER_TYPES, AggressiveVehicle, ConservativeVehicle, VeryAggressiveVehicle
+from sb3_mqlc.envs.behaviors import (
+    DRIVER_TYPES,
+    AggressiveVehicle,
+    ConservativeVehicle,
+    VeryAggressiveVehicle,
+)
 from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv
 from sb3_mqlc.envs.scenarios import SCENARIOS
 

@@ -174,7 +174,7 @@ class MQLC(OffPolicyAlgorithm):
             support_multi_env=True,
         )
         self.max_joint_actions = int(max_joint_actions)
-        if self.action_space is not None:
+        if getattr(self, "action_space", None) is not None:  # unset when loading without an env
             self.n_agents, self.n_actions = check_joint_spaces(
                 self.observation_space, self.action_space, self.max_joint_actions
             )
