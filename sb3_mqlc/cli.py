@@ -13,23 +13,12 @@ import time
 from pathlib import Path
 
 import gymnasium as gym
-import yaml
 
 from sb3_mqlc.envs import SCENARIOS, make_joint_vec_env, register_envs
-from sb3_mqlc.experiments.algos import ALGOS, get_algo
+from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
 from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
 from sb3_mqlc.intent.cli import add_predictor_parser
-
-
-def load_hyperparams(path: str | None) -> dict:
-    """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
-    if path is None:
-        return {}
-    data = yaml.safe_load(Path(path).read_text())
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
-    return data
 
 
 def cmd_train(args: argparse.Namespace) -> None:

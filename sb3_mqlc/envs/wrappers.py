@@ -5,18 +5,20 @@
   reward r_i. All N slots of a joint env end together. It counts agent-steps: one joint env step
   is N agent-steps, so budget comparisons in joint env steps.
 - :class:`JointActionWrapper`: one centralised agent, ``Discrete(5**N)`` over the flattened joint
-  observation (B-GAP's "D3QN with the state as input").
+  observation (B-GAP's "D3QN with the state as input"); the joint index is
+  :func:`sb3_mqlc.common.joint_actions.joint_index`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from sb3_mqlc.common.joint_actions import joint_tuple
 
 
 def _joint_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> tuple[int, int]:
@@ -126,18 +128,6 @@ class AgentVecEnv(VecEnv):
         return [by_env[k] for k in joint]
 
 
-def joint_index_to_actions(index: int, n_agents: int, n_actions: int = 5) -> tuple[int, ...]:
-    """Joint index ``sum_i a_i * n_actions**i`` -> per-agent actions ``(a_0, ..., a_{N-1})``."""
-    if not 0 <= index < n_actions**n_agents:
-        raise ValueError(f"joint index must lie in [0, {n_actions ** n_agents}), got {index}")
-    return tuple((index // n_actions**i) % n_actions for i in range(n_agents))
-
-
-def actions_to_joint_index(actions: Iterable[int], n_actions: int = 5) -> int:
-    """Per-agent actions -> joint index ``sum_i a_i * n_actions**i``."""
-    return int(sum(int(a) * n_actions**i for i, a in enumerate(actions)))
-
-
 class JointActionWrapper(gym.Wrapper):
     """A centralised single agent: ``Discrete(5**N)`` actions over the flattened joint observation.
 
@@ -156,6 +146,8 @@ class JointActionWrapper(gym.Wrapper):
         return obs.ravel(), info
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
-        joint = np.array(joint_index_to_actions(int(action), self.n_agents, self.n_actions))
+        if not 0 <= int(action) < self.action_space.n:
+            raise ValueError(f"joint action must lie in [0, {self.action_space.n}), got {action!r}")
+        joint = joint_tuple(int(action), self.n_agents, self.n_actions)
         obs, reward, terminated, truncated, info = self.env.step(joint)
         return obs.ravel(), reward, terminated, truncated, info

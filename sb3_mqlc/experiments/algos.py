@@ -22,8 +22,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+import yaml
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mqlc.baselines.dqn import make_dqn
@@ -150,3 +152,13 @@ def get_algo(name: str) -> AlgoSpec:
     if name not in ALGOS:
         raise ValueError(f"unknown algorithm {name!r}; choose one of {sorted(ALGOS)}")
     return ALGOS[name]()
+
+
+def load_hyperparams(path: str | None) -> dict:
+    """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
+    if path is None:
+        return {}
+    data = yaml.safe_load(Path(path).read_text())
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
+    return data

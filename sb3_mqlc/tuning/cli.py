@@ -59,18 +59,8 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     return p
 
 
-def _load_yaml_mapping(path: str | None) -> dict:
-    if path is None:
-        return {}
-    import yaml
-
-    data = yaml.safe_load(Path(path).read_text())
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
-    return data
-
-
 def cmd_tune(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.algos import load_hyperparams
     from sb3_mqlc.tuning import study as st
 
     if args.verbose or not logging.getLogger().handlers:
@@ -83,7 +73,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
     objective = st.TuneObjective(
         algo=args.algo, scenario=args.scenario, timesteps=args.timesteps, config=config, n_envs=args.n_envs,
         n_evaluations=args.n_evaluations, n_eval_episodes=args.n_eval_episodes, seed=args.seed,
-        hyperparams=_load_yaml_mapping(args.hyperparams), verbose=args.verbose,
+        hyperparams=load_hyperparams(args.hyperparams), verbose=args.verbose,
     )
     study = st.create_study(
         storage, study_name,

@@ -8,13 +8,9 @@ import pytest
 from gymnasium import spaces
 from stable_baselines3 import DQN
 
+from sb3_mqlc.common.joint_actions import joint_index, joint_tuple
 from sb3_mqlc.envs import make_joint_vec_env
-from sb3_mqlc.envs.wrappers import (
-    AgentVecEnv,
-    JointActionWrapper,
-    actions_to_joint_index,
-    joint_index_to_actions,
-)
+from sb3_mqlc.envs.wrappers import AgentVecEnv, JointActionWrapper
 from tests.conftest import TINY
 
 
@@ -71,14 +67,18 @@ def test_sb3_dqn_learns_through_agent_vec_env():
 
 
 @pytest.mark.parametrize("n_agents", [1, 2, 3, 4, 5])
-def test_joint_index_round_trip(n_agents):
+def test_joint_action_wrapper_index_round_trip(n_agents):
+    env = JointActionWrapper(gym.make("MultiAgentHighway-v0", scenario="sparse",
+                                      config={"controlled_vehicles": n_agents, "vehicles_count": 1, "duration": 2}))
+    assert env.action_space == spaces.Discrete(5**n_agents)
     for index in range(5**n_agents):
-        actions = joint_index_to_actions(index, n_agents)
-        assert len(actions) == n_agents and all(0 <= a < 5 for a in actions)
-        assert actions_to_joint_index(actions) == index
-    assert joint_index_to_actions(1, n_agents)[0] == 1  # agent 0 is the least significant digit
-    with pytest.raises(ValueError):
-        joint_index_to_actions(5**n_agents, n_agents)
+        actions = joint_tuple(index, n_agents)
+        assert actions.shape == (n_agents,) and all(0 <= a < 5 for a in actions)
+        assert joint_index(actions) == index
+    assert joint_tuple(1, n_agents)[0] == 1  # agent 0 is the least significant digit
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="joint action"):
+        env.step(5**n_agents)
 
 
 def test_joint_action_wrapper_spaces_and_step():
@@ -87,6 +87,6 @@ def test_joint_action_wrapper_spaces_and_step():
     assert env.observation_space.shape == (2 * 5 * 5,)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (50,)
-    obs, reward, *_ , info = env.step(actions_to_joint_index((3, 1)))
+    obs, reward, *_ , info = env.step(int(joint_index(np.array([3, 1]))))
     assert obs.shape == (50,)
     assert info["action"] == (3, 1)
