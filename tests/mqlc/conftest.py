@@ -1,11 +1,10 @@
-"""Fixtures of the MQLC tests: tiny scenarios, small networks, one torch thread."""
+"""Fixtures of the MQLC tests: tiny scenarios, small networks."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import pytest
-import torch as th
 from gymnasium import spaces
 
 import sb3_mqlc  # noqa: F401  (registers the env)
@@ -20,15 +19,6 @@ SMALL_NETS = {
     "MlpPolicy": dict(features_extractor_class=HOriExtractor, features_extractor_kwargs=dict(net_arch=(16, 16))),
 }
 """policy_kwargs shrinking each policy's networks for speed."""
-
-
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """Two threads on a busy 2-core machine are many times slower than one."""
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(threads)
 
 
 def make_tiny_env(**overrides):
