@@ -43,7 +43,7 @@ def annotate(frame: np.ndarray, labels: list[tuple[tuple[int, int], str, bool]],
         draw.rectangle((box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1), fill=(255, 255, 255), outline=color)
         draw.text((x, y), text, fill=color, font=font)
     if caption:
-        draw.text((6, 4), caption, fill=(0, 0, 0), font=_font(14))
+        draw.text((6, image.height - 20), caption, fill=(0, 0, 0), font=_font(14))
     return np.asarray(image)
 
 
