@@ -429,14 +429,15 @@ def load_experiment(out: str | Path) -> dict[RunSpec, dict[str, Any]]:
 def combined_table(folders: Sequence[str | Path], rows: Sequence[str] | None = None) -> str:
     """Table 5's full layout: one Length / Speed / Reward column group per experiment folder (scenario).
 
-    :param rows: row order (default: the order of first appearance)
+    :param rows: row order (default: the order of the algorithms in ``ALGOS``)
     """
+    from sb3_mqlc.experiments.algos import ALGOS
+
     experiments = [(Path(f), load_experiment(f)) for f in folders]
+    rank = {name: i for i, name in enumerate(ALGOS)}
+    found = sorted({(rank.get(s.algo, len(rank)), s.row) for _, results in experiments for s in results})
     order: list[str] = list(rows or [])
-    for _, results in experiments:
-        for spec in results:
-            if spec.row not in order:
-                order.append(spec.row)
+    order += [row for _, row in found if row not in order]
     names = []
     for folder, results in experiments:
         specs = list(results)
