@@ -159,6 +159,8 @@ def load_hyperparams(path: str | None) -> dict:
     if path is None:
         return {}
     data = yaml.safe_load(Path(path).read_text())
+    if data is None:  # an empty file
+        return {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of hyperparameters, got {type(data).__name__}")
     return data

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from sb3_mqlc.envs import SCENARIOS
-from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS
+from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
 
 PREDICTOR_LABELS = {"gcn_gru": "GCN+GRU", "lstm": "LSTM", "constant_velocity": "constant velocity",
                     "polynomial": "polynomial"}
@@ -59,10 +59,8 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:
-    if not path:
-        return {}
-    data = yaml.safe_load(Path(path).read_text()) or {}
-    if not isinstance(data, dict) or not all(isinstance(v, dict) for v in data.values()):
+    data = load_hyperparams(path or None)
+    if not all(isinstance(v, dict) for v in data.values()):
         raise ValueError(f"{path}: expected a mapping algo name -> mapping of keyword arguments")
     return data
 

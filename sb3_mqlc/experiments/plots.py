@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -71,12 +72,7 @@ def plot_curves(curves: dict[str, Sequence[Sequence[dict]]], path: str | Path, m
     ax.set_title(title or "Training curves (deterministic evaluation; band = min-max over seeds)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def urgency_fractions(values: np.ndarray, edges: Sequence[float] = URGENCY_BINS) -> dict[str, float]:
@@ -107,6 +103,11 @@ def plot_urgency(values: np.ndarray, path: str | Path, threshold: float | None =
     ax2.set_title("(b) share of urgency intervals", fontsize=10)
     if title:
         fig.suptitle(title, fontsize=10)
+    return _save(plt, fig, path)
+
+
+def _save(plt: Any, fig: Any, path: str | Path) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``."""
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
