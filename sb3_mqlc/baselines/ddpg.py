@@ -73,10 +73,17 @@ class ArgmaxDDPG(DDPG):
         return vector_to_action(vectors)
 
 
-def make_ddpg(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> ArgmaxDDPG:
-    """:class:`ArgmaxDDPG` over ``ArgmaxActionVecEnv(AgentVecEnv(joint_venv))`` with :data:`DDPG_KWARGS`."""
+def make_ddpg(
+    joint_venv: VecEnv,
+    seed: int = 0,
+    verbose: int = 0,
+    model_class: type[ArgmaxDDPG] | None = None,
+    **overrides: Any,
+) -> ArgmaxDDPG:
+    """``model_class`` (default :class:`ArgmaxDDPG`) over ``ArgmaxActionVecEnv(AgentVecEnv(joint_venv))``
+    with :data:`DDPG_KWARGS` and Gaussian action noise of sigma :data:`NOISE_SIGMA`."""
     kwargs = {**DDPG_KWARGS, **overrides}
     venv = ArgmaxActionVecEnv(AgentVecEnv(joint_venv))
     n = venv.action_space.shape[0]
     kwargs.setdefault("action_noise", NormalActionNoise(np.zeros(n), NOISE_SIGMA * np.ones(n)))
-    return ArgmaxDDPG("MlpPolicy", venv, seed=seed, verbose=verbose, **kwargs)
+    return (model_class or ArgmaxDDPG)("MlpPolicy", venv, seed=seed, verbose=verbose, **kwargs)

@@ -19,14 +19,12 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_mqlc.baselines.ddpg import DDPG_KWARGS, NOISE_SIGMA, ArgmaxActionVecEnv, ArgmaxDDPG
-from sb3_mqlc.envs.wrappers import AgentVecEnv
+from sb3_mqlc.baselines.ddpg import ArgmaxDDPG, make_ddpg
 
 
 class DynamicsModel(nn.Module):
@@ -146,8 +144,4 @@ class DDPGMBE(ArgmaxDDPG):
 
 def make_ddpg_mbe(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> DDPGMBE:
     """:class:`DDPGMBE` over ``ArgmaxActionVecEnv(AgentVecEnv(joint_venv))`` with DDPG's settings, H = 2."""
-    kwargs = {**DDPG_KWARGS, **overrides}
-    venv = ArgmaxActionVecEnv(AgentVecEnv(joint_venv))
-    n = venv.action_space.shape[0]
-    kwargs.setdefault("action_noise", NormalActionNoise(np.zeros(n), NOISE_SIGMA * np.ones(n)))
-    return DDPGMBE("MlpPolicy", venv, seed=seed, verbose=verbose, **kwargs)
+    return make_ddpg(joint_venv, seed=seed, verbose=verbose, model_class=DDPGMBE, **overrides)

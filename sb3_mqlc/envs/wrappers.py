@@ -106,26 +106,26 @@ class AgentVecEnv(VecEnv):
     def has_attr(self, attr_name: str) -> bool:
         return self.venv.has_attr(attr_name)
 
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+    def _per_slot(self, indices: VecEnvIndices, call: Any) -> list[Any]:
+        """``call(joint_env_indices)`` once per joint env, its answers repeated for each slot asked."""
         joint = self._joint_indices(indices)
-        values = self.venv.get_attr(attr_name, sorted(set(joint)))
-        by_env = dict(zip(sorted(set(joint)), values))
+        envs = sorted(set(joint))
+        by_env = dict(zip(envs, call(envs)))
         return [by_env[k] for k in joint]
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return self._per_slot(indices, lambda envs: self.venv.get_attr(attr_name, envs))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         self.venv.set_attr(attr_name, value, sorted(set(self._joint_indices(indices))))
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list:
-        joint = self._joint_indices(indices)
-        values = self.venv.env_method(method_name, *method_args, indices=sorted(set(joint)), **method_kwargs)
-        by_env = dict(zip(sorted(set(joint)), values))
-        return [by_env[k] for k in joint]
+        return self._per_slot(
+            indices, lambda envs: self.venv.env_method(method_name, *method_args, indices=envs, **method_kwargs)
+        )
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
-        joint = self._joint_indices(indices)
-        values = self.venv.env_is_wrapped(wrapper_class, sorted(set(joint)))
-        by_env = dict(zip(sorted(set(joint)), values))
-        return [by_env[k] for k in joint]
+        return self._per_slot(indices, lambda envs: self.venv.env_is_wrapped(wrapper_class, envs))
 
 
 class JointActionWrapper(gym.Wrapper):

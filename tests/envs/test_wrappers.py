@@ -90,3 +90,14 @@ def test_joint_action_wrapper_spaces_and_step():
     obs, reward, *_ , info = env.step(int(joint_index(np.array([3, 1]))))
     assert obs.shape == (50,)
     assert info["action"] == (3, 1)
+
+
+def test_agent_vec_env_forwards_attributes_per_slot():
+    venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=2, seed=0, config=dict(TINY)))
+    venv.reset()
+    assert venv.get_attr("scenario") == ["sparse"] * 4
+    masks = venv.env_method("action_mask", indices=[1, 2])
+    assert len(masks) == 2 and masks[0].shape == (2, 5)
+    from stable_baselines3.common.monitor import Monitor
+
+    assert venv.env_is_wrapped(Monitor) == [True] * 4
