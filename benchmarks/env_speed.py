@@ -42,10 +42,14 @@ def stock_env(scenario: str):
     config = {
         **counts,
         "action": {"type": "MultiAgentAction", "action_config": {"type": "DiscreteMetaAction"}},
-        "observation": {"type": "MultiAgentObservation",
-                        "observation_config": {"type": "Kinematics", "vehicles_count": 5}},
+        "observation": {
+            "type": "MultiAgentObservation",
+            "observation_config": {"type": "Kinematics", "vehicles_count": 5},
+        },
         "other_vehicles_type": "highway_env.vehicle.behavior.IDMVehicle",
-        "duration": 40, "simulation_frequency": 15, "policy_frequency": 1,
+        "duration": 40,
+        "simulation_frequency": 15,
+        "policy_frequency": 1,
     }
     return gym.make("highway-v0", config=config).unwrapped
 
@@ -99,8 +103,10 @@ def bench_vec(scenario: str, steps: int, n_envs: int, seed: int, rounds: int = 4
 
     from sb3_mqlc.envs import make_joint_vec_env
 
-    venvs = {"DummyVecEnv": make_joint_vec_env(scenario, n_envs, seed, vec_env_cls=DummyVecEnv),
-             "SubprocVecEnv": make_joint_vec_env(scenario, n_envs, seed, vec_env_cls=SubprocVecEnv)}
+    venvs = {
+        "DummyVecEnv": make_joint_vec_env(scenario, n_envs, seed, vec_env_cls=DummyVecEnv),
+        "SubprocVecEnv": make_joint_vec_env(scenario, n_envs, seed, vec_env_cls=SubprocVecEnv),
+    }
     rng = np.random.default_rng(seed)
     elapsed = dict.fromkeys(venvs, 0.0)
     try:
@@ -131,16 +137,21 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--n-envs", type=int, default=2, help="envs per VecEnv (--vec)")
     args = parser.parse_args(argv)
 
-    print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-          f"steps={args.steps}, seed={args.seed}")
+    print(
+        f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"steps={args.steps}, seed={args.seed}"
+    )
     if args.vec:
         print(f"wall clock, {args.n_envs} envs (env steps/s = joint env steps of all envs together)\n")
         print(f"| scenario | DummyVecEnv({args.n_envs}) steps/s | SubprocVecEnv({args.n_envs}) steps/s | speed-up |")
         print("|---|---|---|---|")
         for scenario in args.scenarios:
             r = bench_vec(scenario, args.steps, args.n_envs, args.seed)
-            print(f"| {scenario} | {r['DummyVecEnv']:.1f} | {r['SubprocVecEnv']:.1f} | "
-                  f"{r['SubprocVecEnv'] / r['DummyVecEnv']:.2f}x |", flush=True)
+            print(
+                f"| {scenario} | {r['DummyVecEnv']:.1f} | {r['SubprocVecEnv']:.1f} | "
+                f"{r['SubprocVecEnv'] / r['DummyVecEnv']:.2f}x |",
+                flush=True,
+            )
         return
     variants = tuple(args.variants)
     header = " | ".join(f"{v} steps/s" for v in variants)

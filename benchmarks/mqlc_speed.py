@@ -119,22 +119,28 @@ def main() -> None:
     parser.add_argument("--skip-training", action="store_true")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
-    print(f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}, "
-          f"numpy {np.__version__}, torch {th.__version__}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}, "
+        f"numpy {np.__version__}, torch {th.__version__}"
+    )
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one tiny torch op: {tiny_op_us():.1f} us")
     pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
-    print(f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
-          f"product): network {pred['network_ms']:.3f} ms wall (median) / {pred['network_cpu_ms']:.3f} ms CPU "
-          f"(mean thread time), model.predict {pred['predict_ms']:.3f} ms wall (median)")
+    print(
+        f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
+        f"product): network {pred['network_ms']:.3f} ms wall (median) / {pred['network_cpu_ms']:.3f} ms CPU "
+        f"(mean thread time), model.predict {pred['predict_ms']:.3f} ms wall (median)"
+    )
     if args.skip_training:
         return
     train = training_speed(
         args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq, args.mqlc_train_freq
     )
-    print(f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "
-          f"rounds: MQLC {train['mqlc_ms_per_step']:.1f} ms/step ({train['mqlc_updates']} updates), DQN "
-          f"{train['dqn_ms_per_step']:.1f} ms/step ({train['dqn_updates']} updates); ratio MQLC/DQN "
-          f"{train['ratio']:.2f}")
+    print(
+        f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "
+        f"rounds: MQLC {train['mqlc_ms_per_step']:.1f} ms/step ({train['mqlc_updates']} updates), DQN "
+        f"{train['dqn_ms_per_step']:.1f} ms/step ({train['dqn_updates']} updates); ratio MQLC/DQN "
+        f"{train['ratio']:.2f}"
+    )
 
 
 if __name__ == "__main__":

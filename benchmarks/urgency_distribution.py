@@ -44,8 +44,10 @@ def main() -> None:
     for low, high in zip(BINS[:-1], BINS[1:]):
         share = np.mean((values >= low) & (values < high))
         print(f"  urgency in [{low}, {high}): {100 * share:5.1f} %")
-    print(f"  mean {values.mean():.3f}, median {np.median(values):.3f}, above 1 (high priority): "
-          f"{100 * np.mean(values > 1.0):.1f} %")
+    print(
+        f"  mean {values.mean():.3f}, median {np.median(values):.3f}, above 1 (high priority): "
+        f"{100 * np.mean(values > 1.0):.1f} %"
+    )
     for name, term in terms.items():
         print(f"  {name}: mean {term.mean():.2f}, 10/50/90 % {np.percentile(term, [10, 50, 90]).round(2)}")
 

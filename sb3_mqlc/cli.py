@@ -1,8 +1,8 @@
 """``sb3-mqlc``: train, evaluate and compare on MultiAgentHighway-v0.
 
-    sb3-mqlc train --algo dqn --scenario normal --joint-steps 2000 --seed 0 --out runs/dqn
-    sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --episodes 20
-    sb3-mqlc evaluate --algo random --scenario normal --episodes 20
+sb3-mqlc train --algo dqn --scenario normal --joint-steps 2000 --seed 0 --out runs/dqn
+sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --episodes 20
+sb3-mqlc evaluate --algo random --scenario normal --episodes 20
 """
 
 from __future__ import annotations
@@ -77,8 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_predictor_parser(sub)  # sb3-mqlc predictor collect | train | evaluate (sb3_mqlc.intent.cli)
     from sb3_mqlc.experiments.commands import add_experiment_parsers  # compare ablate sweep predictors urgency record
+
     add_experiment_parsers(sub)
     from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
+
     add_tune_parser(sub)
     return parser
 

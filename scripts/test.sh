@@ -13,4 +13,5 @@ else
   echo "PostgreSQL unavailable: tests/tuning/test_postgres.py will report why it skips"
 fi
 .venv/bin/ruff check .
+.venv/bin/ruff format --check .
 .venv/bin/python -m pytest "$@"

@@ -39,12 +39,26 @@ class DuelingQNetwork(QNetwork):
     :param dueling_arch: ``{"base": [...], "value": [...], "advantage": [...]}`` hidden sizes
     """
 
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Discrete,
-                 features_extractor: BaseFeaturesExtractor, features_dim: int,
-                 net_arch: list[int] | None = None, activation_fn: type[nn.Module] = nn.ReLU,
-                 normalize_images: bool = True, dueling_arch: dict[str, list[int]] | None = None) -> None:
-        super().__init__(observation_space, action_space, features_extractor, features_dim,
-                         net_arch=[], activation_fn=activation_fn, normalize_images=normalize_images)
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Discrete,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        dueling_arch: dict[str, list[int]] | None = None,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor,
+            features_dim,
+            net_arch=[],
+            activation_fn=activation_fn,
+            normalize_images=normalize_images,
+        )
         arch = {**BGAP_DUELING_ARCH, **(dueling_arch or {})}
         self.dueling_arch = arch
         n_actions = int(action_space.n)
@@ -122,7 +136,8 @@ class D3QN(DoubleDQN):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        **DoubleDQN.policy_aliases, "DuelingMlpPolicy": DuelingDQNPolicy,
+        **DoubleDQN.policy_aliases,
+        "DuelingMlpPolicy": DuelingDQNPolicy,
     }
 
     def predict_joint_action(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:

@@ -57,8 +57,14 @@ class DDPGMBE(ArgmaxDDPG):
     :param model_hidden: hidden sizes of the dynamics model
     """
 
-    def __init__(self, *args: Any, mve_horizon: int = 2, model_learning_rate: float = 1e-3,
-                 model_hidden: tuple[int, ...] = (256, 256), **kwargs: Any) -> None:
+    def __init__(
+        self,
+        *args: Any,
+        mve_horizon: int = 2,
+        model_learning_rate: float = 1e-3,
+        model_hidden: tuple[int, ...] = (256, 256),
+        **kwargs: Any,
+    ) -> None:
         if mve_horizon < 0:
             raise ValueError(f"mve_horizon must be >= 0, got {mve_horizon}")
         self.mve_horizon = int(mve_horizon)
@@ -105,9 +111,11 @@ class DDPGMBE(ArgmaxDDPG):
 
             # 1. the dynamics model, on real transitions
             pred_obs, pred_reward, pred_done = self.dynamics(data.observations.flatten(1), data.actions)
-            model_loss = (F.mse_loss(pred_obs, data.next_observations.flatten(1))
-                          + F.mse_loss(pred_reward, data.rewards)
-                          + F.binary_cross_entropy_with_logits(pred_done, data.dones))
+            model_loss = (
+                F.mse_loss(pred_obs, data.next_observations.flatten(1))
+                + F.mse_loss(pred_reward, data.rewards)
+                + F.binary_cross_entropy_with_logits(pred_done, data.dones)
+            )
             self.dynamics_optimizer.zero_grad()
             model_loss.backward()
             self.dynamics_optimizer.step()

@@ -40,12 +40,12 @@ class DoubleDQN(DQN):
             discounts = discounts if discounts is not None else self.gamma
 
             with th.no_grad():
-                next_q = double_q_target(self.q_net(replay_data.next_observations),
-                                         self.q_net_target(replay_data.next_observations))
+                next_q = double_q_target(
+                    self.q_net(replay_data.next_observations), self.q_net_target(replay_data.next_observations)
+                )
                 target_q_values = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
 
-            current_q_values = th.gather(self.q_net(replay_data.observations), dim=1,
-                                         index=replay_data.actions.long())
+            current_q_values = th.gather(self.q_net(replay_data.observations), dim=1, index=replay_data.actions.long())
             loss = F.smooth_l1_loss(current_q_values, target_q_values)
             losses.append(loss.item())
 

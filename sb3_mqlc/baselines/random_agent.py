@@ -38,8 +38,9 @@ class RandomAgent:
         """Nothing to learn; returns self."""
         return self
 
-    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, None]:
+    def predict(
+        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, None]:
         """Random actions, ``(N,)`` for one joint observation, ``(B, N)`` for a batch."""
         obs = np.asarray(observation)
         batch = obs.shape[:-3] if obs.ndim >= 3 else ()

@@ -66,7 +66,12 @@ class JointReplayBuffer(ReplayBuffer):
         if not isinstance(action_space, spaces.MultiDiscrete):
             raise TypeError(f"JointReplayBuffer needs a MultiDiscrete action space, got {action_space}")
         super().__init__(
-            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage,
+            buffer_size,
+            observation_space,
+            action_space,
+            device,
+            n_envs,
+            optimize_memory_usage,
             handle_timeout_termination,
         )
         self.n_agents = int(np.prod(action_space.nvec.shape))

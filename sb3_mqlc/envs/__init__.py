@@ -48,6 +48,9 @@ def make_joint_vec_env(
 
     register_envs()
     return make_vec_env(
-        f"sb3_mqlc:{ENV_ID}", n_envs=n_envs, seed=seed, vec_env_cls=vec_env_cls,  # workers import sb3_mqlc
+        f"sb3_mqlc:{ENV_ID}",
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=vec_env_cls,  # workers import sb3_mqlc
         env_kwargs={"scenario": scenario, "config": config},
     )

@@ -64,9 +64,7 @@ DRIVER_TYPES: dict[str, type[IDMVehicle]] = {
 """Driver classes keyed by the type string used in configs."""
 
 
-def driver_mix(
-    count: int, aggressive_ratio: float, very_aggressive_share: float
-) -> list[type[IDMVehicle]]:
+def driver_mix(count: int, aggressive_ratio: float, very_aggressive_share: float) -> list[type[IDMVehicle]]:
     """The driver classes of ``count`` human drivers, in a fixed order (the env shuffles them).
 
     ``round(count * aggressive_ratio)`` drivers are aggressive; of those,

@@ -52,8 +52,11 @@ _MINUS_QUARTER_PI = -np.pi / 4
 def _samples() -> list[float]:
     rng = np.random.default_rng(12345)
     parts = [
-        rng.normal(0.0, 1e-3, 500), rng.normal(0.0, 0.05, 1000), rng.uniform(-1.0, 1.0, 1000),
-        rng.uniform(-4.0, 4.0, 500), np.array([0.0, -0.0, 1.0, -1.0, 0.5, math.pi / 4, math.pi / 3]),
+        rng.normal(0.0, 1e-3, 500),
+        rng.normal(0.0, 0.05, 1000),
+        rng.uniform(-1.0, 1.0, 1000),
+        rng.uniform(-4.0, 4.0, 500),
+        np.array([0.0, -0.0, 1.0, -1.0, 0.5, math.pi / 4, math.pi / 3]),
     ]
     return np.concatenate(parts).tolist()
 
@@ -84,7 +87,9 @@ _atan = _choose("arctan", math.atan, np.arctan, [(x,) for x in _S] + [(20 * x,) 
 _asin = _choose("arcsin", math.asin, np.arcsin, [(max(min(x, 1.0), -1.0),) for x in _S])
 _BASES = [abs(x) for x in _S]
 _pow = _choose(
-    "power", lambda x, e: x**e, np.power,
+    "power",
+    lambda x, e: x**e,
+    np.power,
     [(b, e) for b in _BASES[::7] for e in (3.5, 4.0, 4.5, 5.0, 3.7320508075688772, 4.1)],
 )
 _square = _choose("square", lambda x: x * x, lambda x: np.power(x, 2), [(10 * x,) for x in _S])
@@ -99,8 +104,9 @@ def _dot2_numpy(a0: float, a1: float, b0: float, b1: float) -> float:
 
 
 _rng = np.random.default_rng(7)
-_dot2 = _choose("dot", _dot2_python, _dot2_numpy,
-                [tuple(r) for r in (_rng.normal(0.0, 10.0, (1500, 4)) * [1, 1, 1, 0.05]).tolist()])
+_dot2 = _choose(
+    "dot", _dot2_python, _dot2_numpy, [tuple(r) for r in (_rng.normal(0.0, 10.0, (1500, 4)) * [1, 1, 1, 0.05]).tolist()]
+)
 del _S, _BASES, _rng
 
 
@@ -196,8 +202,7 @@ class FastRoad(Road):
     @property
     def fast(self) -> bool:
         """Whether the fast paths apply (straight +x lanes, no objects, no connected-lane search)."""
-        return (self.fast_lanes is not None and not self.objects
-                and not self.neighbour_vehicles_connected_lanes)
+        return self.fast_lanes is not None and not self.objects and not self.neighbour_vehicles_connected_lanes
 
     # decisions ------------------------------------------------------------------------------
     def act(self) -> None:
@@ -214,8 +219,10 @@ class FastRoad(Road):
         """For every lane, ``(longitudinal, vehicle)`` of the vehicles ``on_lane(margin=1)``, in road order."""
         lanes = self.fast_lanes
         lists = [[] for _ in lanes]
-        bands = [(g.sy, g.band, g.sx, -g.lane.VEHICLE_LENGTH, g.length + g.lane.VEHICLE_LENGTH, lists[k])
-                 for k, g in enumerate(lanes)]
+        bands = [
+            (g.sy, g.band, g.sx, -g.lane.VEHICLE_LENGTH, g.length + g.lane.VEHICLE_LENGTH, lists[k])
+            for k, g in enumerate(lanes)
+        ]
         for v in self.vehicles:
             if _is(v, Landmark):
                 continue
@@ -312,8 +319,12 @@ _SAT_MARGIN = 1e-6
 def _swept_box(v: Any, dt: float) -> tuple[float, ...] | None:
     """``(x, y, cos, sin, L/2, W/2, dx, dy)`` of a stock rectangular object, or ``None``."""
     cls = type(v)
-    if not (cls.polygon is _STOCK_POLYGON and cls._is_colliding is _STOCK_IS_COLLIDING
-            and cls.handle_collisions is _STOCK_HANDLE_COLLISIONS and cls.velocity is _STOCK_VELOCITY):
+    if not (
+        cls.polygon is _STOCK_POLYGON
+        and cls._is_colliding is _STOCK_IS_COLLIDING
+        and cls.handle_collisions is _STOCK_HANDLE_COLLISIONS
+        and cls.velocity is _STOCK_VELOCITY
+    ):
         return None
     x, y = v.position.tolist()
     c, s = math.cos(v.heading), math.sin(v.heading)
@@ -558,9 +569,11 @@ class FastIDMMixin(FastControlledMixin):
     def desired_gap(self, ego_vehicle: Any, front_vehicle: Any = None, projected: bool = True) -> float:
         if _fast_lanes(self) is None:
             return IDMVehicle.desired_gap(self, ego_vehicle, front_vehicle, projected)
-        if projected and not (type(ego_vehicle).direction is _STOCK_DIRECTION
-                              and type(ego_vehicle).velocity is _STOCK_VELOCITY
-                              and type(front_vehicle).velocity is _STOCK_VELOCITY):
+        if projected and not (
+            type(ego_vehicle).direction is _STOCK_DIRECTION
+            and type(ego_vehicle).velocity is _STOCK_VELOCITY
+            and type(front_vehicle).velocity is _STOCK_VELOCITY
+        ):
             return IDMVehicle.desired_gap(self, ego_vehicle, front_vehicle, projected)
         d0 = self.DISTANCE_WANTED
         tau = self.TIME_WANTED
@@ -627,8 +640,10 @@ class FastIDMMixin(FastControlledMixin):
             self_a = self.acceleration(ego_vehicle=self, front_vehicle=old_preceding)
             old_following_a = self.acceleration(ego_vehicle=old_following, front_vehicle=self)
             old_following_pred_a = self.acceleration(ego_vehicle=old_following, front_vehicle=old_preceding)
-            jerk = self_pred_a - self_a + self.POLITENESS * (
-                new_following_pred_a - new_following_a + old_following_pred_a - old_following_a
+            jerk = (
+                self_pred_a
+                - self_a
+                + self.POLITENESS * (new_following_pred_a - new_following_a + old_following_pred_a - old_following_a)
             )
             if jerk < self.LANE_CHANGE_MIN_ACC_GAIN:
                 return False
@@ -666,7 +681,11 @@ _STOCK_IS_COLLIDING = Vehicle._is_colliding
 _STOCK_HANDLE_COLLISIONS = Vehicle.handle_collisions
 _STOCK_VELOCITY = Vehicle.velocity
 _POSITION_KEEPING_ACTS = {
-    Vehicle.act, ControlledVehicle.act, MDPVehicle.act, IDMVehicle.act,
-    FastMDPVehicle.act, FastIDMMixin.act,
+    Vehicle.act,
+    ControlledVehicle.act,
+    MDPVehicle.act,
+    IDMVehicle.act,
+    FastMDPVehicle.act,
+    FastIDMMixin.act,
 }
 """``act`` methods that only decide (never move a vehicle), so the lane index stays valid."""

@@ -28,14 +28,21 @@ class IntentionKinematicsObservation(MultiAgentKinematicsObservation):
     :param history_length: T_P in policy steps
     """
 
-    def __init__(self, env: AbstractEnv, layout: ObservationLayout, predictor: TrajectoryPredictor | None,
-                 see_behind: bool = False, history_length: int = 3) -> None:
+    def __init__(
+        self,
+        env: AbstractEnv,
+        layout: ObservationLayout,
+        predictor: TrajectoryPredictor | None,
+        see_behind: bool = False,
+        history_length: int = 3,
+    ) -> None:
         if not layout.intention:
             raise ValueError("IntentionKinematicsObservation needs a layout with intention=True")
         super().__init__(env, layout, see_behind)
         agents = len(env.controlled_vehicles) or env.config["controlled_vehicles"]
-        self.intention = IntentionFeatures(predictor, layout, agents, history_length,
-                                           dt=1.0 / env.config["policy_frequency"])
+        self.intention = IntentionFeatures(
+            predictor, layout, agents, history_length, dt=1.0 / env.config["policy_frequency"]
+        )
 
     def observe(self) -> np.ndarray:
         base = super().observe()
@@ -45,8 +52,9 @@ class IntentionKinematicsObservation(MultiAgentKinematicsObservation):
         ids, pos, vel = [], [], []
         for ego in self.env.controlled_vehicles:
             ego_index = index[id(ego)]
-            rows = neighbour_rows(ego_index, ego, positions, self.env.PERCEPTION_DISTANCE,
-                                  self.layout.vehicles_count - 1, self.see_behind)
+            rows = neighbour_rows(
+                ego_index, ego, positions, self.env.PERCEPTION_DISTANCE, self.layout.vehicles_count - 1, self.see_behind
+            )
             rows = np.concatenate([[ego_index], rows]).astype(int)
             ids.append([id(vehicles[r]) for r in rows])
             pos.append(positions[rows])

@@ -42,9 +42,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
-    def __init__(
-        self, scenario: str = "normal", config: dict | None = None, render_mode: str | None = None
-    ) -> None:
+    def __init__(self, scenario: str = "normal", config: dict | None = None, render_mode: str | None = None) -> None:
         merged = {**scenario_config(scenario), **(config or {})}
         self.validate_config(merged)
         self.scenario = scenario
@@ -104,8 +102,10 @@ class MultiAgentHighwayEnv(HighwayEnv):
         if not low <= high:
             raise ValueError(f"initial_speed_range must be [low, high] with low <= high, got {[low, high]}")
         if full["simulation_frequency"] % full["policy_frequency"]:
-            raise ValueError("simulation_frequency must be a multiple of policy_frequency, got "
-                             f"{full['simulation_frequency']} and {full['policy_frequency']}")
+            raise ValueError(
+                "simulation_frequency must be a multiple of policy_frequency, got "
+                f"{full['simulation_frequency']} and {full['policy_frequency']}"
+            )
         validate_intention(full["intention"])
         if full["simulation"] not in SIMULATIONS:
             raise ValueError(f"simulation must be one of {list(SIMULATIONS)}, got {full['simulation']!r}")
@@ -118,20 +118,22 @@ class MultiAgentHighwayEnv(HighwayEnv):
     @property
     def layout(self) -> ObservationLayout:
         """The observation layout (feature order, normalisation ranges) of this env."""
-        return ObservationLayout(self.config["observed_vehicles"], self.config["lanes_count"],
-                                 intention=self.config["intention"] is not None)
+        return ObservationLayout(
+            self.config["observed_vehicles"], self.config["lanes_count"], intention=self.config["intention"] is not None
+        )
 
     def define_spaces(self) -> None:
         super().define_spaces()
         self.stock_observation_type = self.observation_type
         if self.config["intention"] is None:
-            self.observation_type = MultiAgentKinematicsObservation(
-                self, self.layout, self.config["see_behind"])
+            self.observation_type = MultiAgentKinematicsObservation(self, self.layout, self.config["see_behind"])
         else:  # pred_x, pred_y from a trajectory predictor (sb3_mqlc.intent, docs/intention.md)
-            predictor = resolve_predictor(self.config["intention"], self.config["observed_vehicles"],
-                                          dt=1.0 / self.config["policy_frequency"])
+            predictor = resolve_predictor(
+                self.config["intention"], self.config["observed_vehicles"], dt=1.0 / self.config["policy_frequency"]
+            )
             self.observation_type = IntentionKinematicsObservation(
-                self, self.layout, predictor, self.config["see_behind"])
+                self, self.layout, predictor, self.config["see_behind"]
+            )
         self.observation_space = self.observation_type.space()
         self.action_space = spaces.MultiDiscrete([N_ACTIONS] * self.config["controlled_vehicles"])
 
@@ -145,8 +147,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
             self.config["lanes_count"], length=self.config["road_length"], speed_limit=self.config["speed_limit"]
         )
         road_class = FastRoad if self.config["simulation"] == "fast" else Road
-        self.road = road_class(network=network, np_random=self.np_random,
-                               record_history=self.config["show_trajectories"])
+        self.road = road_class(
+            network=network, np_random=self.np_random, record_history=self.config["show_trajectories"]
+        )
 
     def _create_vehicles(self) -> None:
         """Stock highway-v0 placement; random initial speeds; a shuffled B-GAP driver mix."""
@@ -162,7 +165,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
         self.controlled_vehicles = []
         for others in per_controlled:
             placed = Vehicle.create_random(
-                self.road, speed=self._initial_speed(), lane_id=self.config["initial_lane_id"],
+                self.road,
+                speed=self._initial_speed(),
+                lane_id=self.config["initial_lane_id"],
                 spacing=self.config["ego_spacing"],
             )
             vehicle = vehicle_class(self.road, placed.position, placed.heading, placed.speed)

@@ -76,8 +76,9 @@ class MultiAgentKinematicsObservation(ObservationType):
         vehicles = self.env.road.vehicles
         positions, velocities = vehicle_states(vehicles)
         index = {id(v): i for i, v in enumerate(vehicles)}
-        rows = [self.observe_vehicle(index[id(ego)], ego, positions, velocities)
-                for ego in self.env.controlled_vehicles]
+        rows = [
+            self.observe_vehicle(index[id(ego)], ego, positions, velocities) for ego in self.env.controlled_vehicles
+        ]
         return np.stack(rows).astype(np.float32)
 
     def observe_vehicle(
@@ -86,8 +87,7 @@ class MultiAgentKinematicsObservation(ObservationType):
         """``(V, 5)`` float64 base features of one ego, before the float32 cast."""
         v_count = self.layout.vehicles_count
         out = np.zeros((v_count, 5))
-        others = neighbour_rows(ego_index, ego, positions, self.env.PERCEPTION_DISTANCE,
-                                v_count - 1, self.see_behind)
+        others = neighbour_rows(ego_index, ego, positions, self.env.PERCEPTION_DISTANCE, v_count - 1, self.see_behind)
         out[0, 0] = 1.0
         out[0, 1:3], out[0, 3:5] = positions[ego_index], velocities[ego_index]
         k = len(others)

@@ -64,8 +64,13 @@ class AlgoSpec:
 def _random_spec() -> AlgoSpec:
     from sb3_mqlc.baselines.random_agent import RandomAgent
 
-    return AlgoSpec(lambda venv, seed, hp: RandomAgent.from_env(venv, seed=seed), False, RandomAgent,
-                    trainable=False, label="Random")
+    return AlgoSpec(
+        lambda venv, seed, hp: RandomAgent.from_env(venv, seed=seed),
+        False,
+        RandomAgent,
+        trainable=False,
+        label="Random",
+    )
 
 
 def _dqn_spec() -> AlgoSpec:
@@ -77,8 +82,7 @@ def _dqn_spec() -> AlgoSpec:
 def _double_dqn_spec() -> AlgoSpec:
     from sb3_mqlc.baselines.double_dqn import DoubleDQN, make_double_dqn
 
-    return AlgoSpec(lambda venv, seed, hp: make_double_dqn(venv, seed=seed, **hp), True, DoubleDQN,
-                    label="Double DQN")
+    return AlgoSpec(lambda venv, seed, hp: make_double_dqn(venv, seed=seed, **hp), True, DoubleDQN, label="Double DQN")
 
 
 def _d3qn_spec() -> AlgoSpec:
@@ -99,8 +103,9 @@ def _ddpg_mbe_spec() -> AlgoSpec:
     return AlgoSpec(lambda venv, seed, hp: make_ddpg_mbe(venv, seed=seed, **hp), True, DDPGMBE, label="DDPG-MBE")
 
 
-def _mqlc_family(label: str, algo: str = "mqlc", intention: str | None = "gcn_gru",
-                 **defaults: Any) -> Callable[[], AlgoSpec]:
+def _mqlc_family(
+    label: str, algo: str = "mqlc", intention: str | None = "gcn_gru", **defaults: Any
+) -> Callable[[], AlgoSpec]:
     """A lazy spec of MQLC (or QCOMBO) with some switches set; ``hyperparams`` override them."""
 
     def factory() -> AlgoSpec:

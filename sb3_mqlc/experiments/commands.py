@@ -27,8 +27,12 @@ import yaml
 from sb3_mqlc.envs import SCENARIOS
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
 
-PREDICTOR_LABELS = {"gcn_gru": "GCN+GRU", "lstm": "LSTM", "constant_velocity": "constant velocity",
-                    "polynomial": "polynomial"}
+PREDICTOR_LABELS = {
+    "gcn_gru": "GCN+GRU",
+    "lstm": "LSTM",
+    "constant_velocity": "constant velocity",
+    "polynomial": "polynomial",
+}
 
 
 def _command_line() -> str:
@@ -45,15 +49,19 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     p.add_argument("--curve-episodes", type=int, default=3, help="episodes per periodic evaluation")
     p.add_argument("--n-envs", type=int, default=1, help="parallel joint envs per run (DummyVecEnv)")
     p.add_argument("--workers", type=int, default=1, help="runs trained in parallel processes")
-    p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"simulation\": \"fast\"}'")
+    p.add_argument("--config", help='JSON of env config overrides, e.g. \'{"simulation": "fast"}\'')
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
     return {
-        "scenario": args.scenario, "joint_steps": args.timesteps, "eval_episodes": args.eval_episodes,
-        "n_envs": args.n_envs, "eval_points": args.eval_points, "curve_episodes": args.curve_episodes,
+        "scenario": args.scenario,
+        "joint_steps": args.timesteps,
+        "eval_episodes": args.eval_episodes,
+        "n_envs": args.n_envs,
+        "eval_points": args.eval_points,
+        "curve_episodes": args.curve_episodes,
         "config": json.loads(args.config) if args.config else {},
     }
 
@@ -120,8 +128,13 @@ def cmd_sweep(args: argparse.Namespace) -> None:
     base = _hyperparams_file(args.hyperparams).get(args.algo, {})
     values = [yaml.safe_load(v) for v in args.values]
     labels = [f"{args.param}={v}" for v in values]
-    runs = comparison([args.algo] * len(values), _seeds(args), labels=labels,
-                      hyperparams=[{**base, args.param: v} for v in values], **_common(args))
+    runs = comparison(
+        [args.algo] * len(values),
+        _seeds(args),
+        labels=labels,
+        hyperparams=[{**base, args.param: v} for v in values],
+        **_common(args),
+    )
     _run(runs, args, title=f"{args.algo}: sweep of {args.param} on `{args.scenario}` (Tables 6-7)")
 
 
@@ -141,25 +154,40 @@ def cmd_predictors(args: argparse.Namespace) -> None:
 
     hp = _hyperparams_file(args.hyperparams).get(args.algo, {})
     labels = [f"{ALGOS[args.algo]().label} + {PREDICTOR_LABELS.get(p, p)}" for p in args.predictors]
-    runs = comparison([args.algo] * len(args.predictors), _seeds(args), labels=labels,
-                      hyperparams=[hp] * len(args.predictors),
-                      env_overrides=[{"intention": p} for p in args.predictors], **_common(args))
+    runs = comparison(
+        [args.algo] * len(args.predictors),
+        _seeds(args),
+        labels=labels,
+        hyperparams=[hp] * len(args.predictors),
+        env_overrides=[{"intention": p} for p in args.predictors],
+        **_common(args),
+    )
     _run(runs, args, title=f"Intention predictor on `{args.scenario}` (Table 9)")
 
 
 def add_predictors_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("predictors", help="MQLC with each intention predictor (Table 9)")
     p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
-    p.add_argument("--predictors", nargs="+", default=["gcn_gru", "lstm"],
-                   help="env intention options: gcn_gru, lstm, constant_velocity, polynomial or a weights path")
+    p.add_argument(
+        "--predictors",
+        nargs="+",
+        default=["gcn_gru", "lstm"],
+        help="env intention options: gcn_gru, lstm, constant_velocity, polynomial or a weights path",
+    )
     _add_budget_args(p)
     p.set_defaults(func=cmd_predictors)
     return p
 
 
 # ---- urgency (Figure 7) ---------------------------------------------------------------------
-def collect_urgency(scenario: str = "normal", steps: int = 1000, seed: int = 0, config: dict | None = None,
-                    algo: str = "mqlc", hyperparams: dict | None = None):
+def collect_urgency(
+    scenario: str = "normal",
+    steps: int = 1000,
+    seed: int = 0,
+    config: dict | None = None,
+    algo: str = "mqlc",
+    hyperparams: dict | None = None,
+):
     """Urgency of every agent at every decision of a ``steps``-joint-step training run of ``algo``."""
     import numpy as np
     import torch
@@ -180,8 +208,9 @@ def collect_urgency(scenario: str = "normal", steps: int = 1000, seed: int = 0, 
             values.append(np.asarray(urgency(np.asarray(self.model._last_obs), model.policy.urgency_config)))
             return True
 
-    model.learn(total_timesteps=spec.timesteps(steps, int(venv.action_space.nvec.size)), callback=Collect(),
-                progress_bar=True)
+    model.learn(
+        total_timesteps=spec.timesteps(steps, int(venv.action_space.nvec.size)), callback=Collect(), progress_bar=True
+    )
     return np.concatenate([v.ravel() for v in values]), model
 
 
@@ -193,8 +222,12 @@ def cmd_urgency(args: argparse.Namespace) -> None:
     config = json.loads(args.config) if args.config else None
     values, model = collect_urgency(args.scenario, args.steps, args.seed, config, args.algo)
     out = Path(args.out)
-    plot_urgency(values, out, threshold=model.urgency_threshold,
-                 title=f"urgency of every decision over {args.steps} training joint steps, `{args.scenario}`")
+    plot_urgency(
+        values,
+        out,
+        threshold=model.urgency_threshold,
+        title=f"urgency of every decision over {args.steps} training joint steps, `{args.scenario}`",
+    )
     np.savetxt(out.with_suffix(".csv"), values, fmt="%.5f", header="urgency", comments="")
     fractions = urgency_fractions(values)
     print(f"{values.size} decisions; " + ", ".join(f"{k}: {v:.1%}" for k, v in fractions.items()))
@@ -282,6 +315,13 @@ def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def add_experiment_parsers(subparsers: Any) -> None:
     """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
-    for add in (add_compare_parser, add_ablate_parser, add_sweep_parser, add_predictors_parser,
-                add_urgency_parser, add_record_parser, add_table_parser):
+    for add in (
+        add_compare_parser,
+        add_ablate_parser,
+        add_sweep_parser,
+        add_predictors_parser,
+        add_urgency_parser,
+        add_record_parser,
+        add_table_parser,
+    ):
         add(subparsers)

@@ -35,9 +35,14 @@ def align_curves(curves: Sequence[Sequence[dict]], metric: str = "reward") -> tu
     return steps, np.array(values)
 
 
-def plot_curves(curves: dict[str, Sequence[Sequence[dict]]], path: str | Path, metric: str = "reward",
-                title: str = "", ylabel: str | None = None,
-                finals: dict[str, Sequence[float]] | None = None) -> Path:
+def plot_curves(
+    curves: dict[str, Sequence[Sequence[dict]]],
+    path: str | Path,
+    metric: str = "reward",
+    title: str = "",
+    ylabel: str | None = None,
+    finals: dict[str, Sequence[float]] | None = None,
+) -> Path:
     """Mean over seeds with a min-max band, one line per row; saved as PNG at ``path``.
 
     :param finals: optional per-seed final-evaluation means per row, drawn as a second panel
@@ -67,8 +72,12 @@ def plot_curves(curves: dict[str, Sequence[Sequence[dict]]], path: str | Path, m
         bx.set_xlabel(f"final evaluation {metric} (dots: seeds, bar: min-max)", fontsize=8)
         bx.grid(alpha=0.3, axis="x")
     ax.set_xlabel("training joint env steps")
-    ax.set_ylabel(ylabel or {"reward": "evaluation episode reward", "length": "episode length [steps]",
-                             "speed": "mean speed [m/s]"}.get(metric, metric))
+    ax.set_ylabel(
+        ylabel
+        or {"reward": "evaluation episode reward", "length": "episode length [steps]", "speed": "mean speed [m/s]"}.get(
+            metric, metric
+        )
+    )
     ax.set_title(title or "Training curves (deterministic evaluation; band = min-max over seeds)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
@@ -80,8 +89,9 @@ def urgency_fractions(values: np.ndarray, edges: Sequence[float] = URGENCY_BINS)
     values = np.asarray(values, dtype=np.float64).ravel()
     bounds = [-np.inf, *edges, np.inf]
     names = [f"< {edges[0]}"] + [f"{a}-{b}" for a, b in zip(edges[:-1], edges[1:])] + [f"> {edges[-1]}"]
-    return {name: float(np.mean((values >= lo) & (values < hi)))
-            for name, lo, hi in zip(names, bounds[:-1], bounds[1:])}
+    return {
+        name: float(np.mean((values >= lo) & (values < hi))) for name, lo, hi in zip(names, bounds[:-1], bounds[1:])
+    }
 
 
 def plot_urgency(values: np.ndarray, path: str | Path, threshold: float | None = 1.0, title: str = "") -> Path:
@@ -98,8 +108,13 @@ def plot_urgency(values: np.ndarray, path: str | Path, threshold: float | None =
     ax1.set_title("(a) histogram of urgency", fontsize=10)
     fractions = urgency_fractions(values)
     labels = [k for k, v in fractions.items() if v > 0]
-    ax2.pie([fractions[k] for k in labels], labels=labels, autopct="%1.0f%%", startangle=90,
-            colors=[plt.cm.Pastel1(i) for i in range(len(labels))])
+    ax2.pie(
+        [fractions[k] for k in labels],
+        labels=labels,
+        autopct="%1.0f%%",
+        startangle=90,
+        colors=[plt.cm.Pastel1(i) for i in range(len(labels))],
+    )
     ax2.set_title("(b) share of urgency intervals", fontsize=10)
     if title:
         fig.suptitle(title, fontsize=10)

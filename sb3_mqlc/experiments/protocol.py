@@ -16,6 +16,7 @@ def eval_seeds(n_episodes: int, offset: int = EVAL_SEED_OFFSET) -> list[int]:
 def check_training_seed(seed: int) -> int:
     """``seed`` if it is a valid training seed (in [0, EVAL_SEED_OFFSET)), else ``ValueError``."""
     if not 0 <= int(seed) < EVAL_SEED_OFFSET:
-        raise ValueError(f"training seeds must lie in [0, {EVAL_SEED_OFFSET}) to stay disjoint from "
-                         f"evaluation seeds, got {seed}")
+        raise ValueError(
+            f"training seeds must lie in [0, {EVAL_SEED_OFFSET}) to stay disjoint from evaluation seeds, got {seed}"
+        )
     return int(seed)

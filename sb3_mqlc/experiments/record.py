@@ -47,9 +47,15 @@ def annotate(frame: np.ndarray, labels: list[tuple[tuple[int, int], str, bool]],
     return np.asarray(image)
 
 
-def record_episode(policy: Any, scenario: str = "normal", seed: int = 0, config: dict | None = None,
-                   urgency_threshold: float = 1.0, urgency_config: Any = None,
-                   max_steps: int | None = None) -> tuple[list[np.ndarray], dict[str, Any]]:
+def record_episode(
+    policy: Any,
+    scenario: str = "normal",
+    seed: int = 0,
+    config: dict | None = None,
+    urgency_threshold: float = 1.0,
+    urgency_config: Any = None,
+    max_steps: int | None = None,
+) -> tuple[list[np.ndarray], dict[str, Any]]:
     """Play one episode with ``policy`` (a model or a callable), rendering an annotated frame per step.
 
     :return: the frames and a summary (length, crashed, per-step urgencies)
@@ -61,8 +67,9 @@ def record_episode(policy: Any, scenario: str = "normal", seed: int = 0, config:
     from sb3_mqlc.experiments.metrics import as_policy
 
     register_envs()
-    env = gym.make("MultiAgentHighway-v0", scenario=scenario, config={**RENDER_CONFIG, **(config or {})},
-                   render_mode="rgb_array")
+    env = gym.make(
+        "MultiAgentHighway-v0", scenario=scenario, config={**RENDER_CONFIG, **(config or {})}, render_mode="rgb_array"
+    )
     lanes = env.unwrapped.config["lanes_count"]
     urgency_config = urgency_config or UrgencyConfig(lanes_count=lanes)
     act = as_policy(policy)
@@ -115,7 +122,7 @@ def save_strip(frames: list[np.ndarray], path: str | Path, end: int | None = Non
     from PIL import Image
 
     end = len(frames) if end is None else min(max(end, count), len(frames))
-    chosen = frames[max(end - count, 0): end]
+    chosen = frames[max(end - count, 0) : end]
     strip = np.concatenate(chosen, axis=0)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

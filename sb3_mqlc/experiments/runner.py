@@ -145,9 +145,15 @@ def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: li
     class CurveCallback(BaseCallback):
         def _on_training_start(self) -> None:
             self.next_eval = 0
-            self.bar = tqdm(total=spec.joint_steps, desc=f"{spec.row[:28]} s{spec.seed}", unit="step",
-                            position=position, leave=position is None, dynamic_ncols=True,
-                            mininterval=1.0 if sys.stderr.isatty() else 30.0)
+            self.bar = tqdm(
+                total=spec.joint_steps,
+                desc=f"{spec.row[:28]} s{spec.seed}",
+                unit="step",
+                position=position,
+                leave=position is None,
+                dynamic_ncols=True,
+                mininterval=1.0 if sys.stderr.isatty() else 30.0,
+            )
             self._evaluate_if_due(0)
 
         def _evaluate_if_due(self, joint: int) -> None:
@@ -268,8 +274,14 @@ class Experiment:
         skipped = len(self.runs) - len(todo)
         if skipped:
             print(f"{skipped} of {len(self.runs)} runs already finished under {self.out}; skipping them")
-        overall = tqdm(total=len(todo), desc="runs", unit="run", position=0 if workers > 1 else None,
-                       disable=not todo, mininterval=1.0 if sys.stderr.isatty() else 30.0)
+        overall = tqdm(
+            total=len(todo),
+            desc="runs",
+            unit="run",
+            position=0 if workers > 1 else None,
+            disable=not todo,
+            mininterval=1.0 if sys.stderr.isatty() else 30.0,
+        )
         if workers <= 1:
             for spec in todo:
                 self._collect(*_worker(spec, str(self.out), None))
@@ -316,11 +328,15 @@ class Experiment:
         write_episodes_csv(self.results, self.out / "episodes.csv")
         write_curves_csv(self.results, self.out / "curves.csv")
         (self.out / "table.md").write_text(self.markdown())
-        curves = {row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]]
-                  for row in self.rows()}
+        curves = {
+            row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]] for row in self.rows()
+        }
         curves = {row: c for row, c in curves.items() if c}
-        finals = {row: list(seed_means([r for s, r in self.results.items() if s.row == row], "reward"))
-                  for row in self.rows() if any(s.row == row for s in self.results)}
+        finals = {
+            row: list(seed_means([r for s, r in self.results.items() if s.row == row], "reward"))
+            for row in self.rows()
+            if any(s.row == row for s in self.results)
+        }
         if curves:
             plot_curves(curves, self.out / "curves.png", title=self.title, finals=finals)
 
@@ -332,12 +348,17 @@ class Experiment:
         specs = list(self.results) or self.runs
         if specs:
             s = specs[0]
-            lines += [f"Scenario `{s.scenario}`, budget {s.joint_steps} joint env steps per run, "
-                      f"{s.eval_episodes} final evaluation episodes per seed (seeds {EVAL_SEED_OFFSET}+, deterministic "
-                      f"policy, every episode counted); mean ± 95 % CI over training seeds (t-interval on the "
-                      "per-seed means).", ""]
-        lines += ["| Method | Length | Speed | Reward | seeds | crash rate | train time / run |",
-                  "|---|---|---|---|---|---|---|"]
+            lines += [
+                f"Scenario `{s.scenario}`, budget {s.joint_steps} joint env steps per run, "
+                f"{s.eval_episodes} final evaluation episodes per seed (seeds {EVAL_SEED_OFFSET}+, deterministic "
+                f"policy, every episode counted); mean ± 95 % CI over training seeds (t-interval on the "
+                "per-seed means).",
+                "",
+            ]
+        lines += [
+            "| Method | Length | Speed | Reward | seeds | crash rate | train time / run |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for row in self.rows():
             results = [r for s, r in self.results.items() if s.row == row]
             if not results:
@@ -356,8 +377,22 @@ def seed_means(results: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
     return np.array([np.mean([e[metric] for e in r["episodes"]]) for r in results], dtype=np.float64)
 
 
-_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-         12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042}
+_T975 = {
+    1: 12.706,
+    2: 4.303,
+    3: 3.182,
+    4: 2.776,
+    5: 2.571,
+    6: 2.447,
+    7: 2.365,
+    8: 2.306,
+    9: 2.262,
+    10: 2.228,
+    12: 2.179,
+    15: 2.131,
+    20: 2.086,
+    30: 2.042,
+}
 
 
 def t_quantile(df: int) -> float:
@@ -383,12 +418,24 @@ def format_ci(values: Sequence[float]) -> str:
 def write_episodes_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward",
-                         "crashed"])
+        writer.writerow(
+            ["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward", "crashed"]
+        )
         for spec, result in results.items():
             for e in result["episodes"]:
-                writer.writerow([spec.row, spec.algo, spec.scenario, spec.seed, e["seed"], e["length"],
-                                 f"{e['speed']:.4f}", f"{e['reward']:.4f}", int(e["crashed"])])
+                writer.writerow(
+                    [
+                        spec.row,
+                        spec.algo,
+                        spec.scenario,
+                        spec.seed,
+                        e["seed"],
+                        e["length"],
+                        f"{e['speed']:.4f}",
+                        f"{e['reward']:.4f}",
+                        int(e["crashed"]),
+                    ]
+                )
 
 
 def write_curves_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
@@ -397,23 +444,42 @@ def write_curves_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None
         writer.writerow(["row", "train_seed", "joint_steps", "length", "speed", "reward"])
         for spec, result in results.items():
             for p in result["curve"]:
-                writer.writerow([spec.row, spec.seed, p["joint_steps"], f"{p['length']:.3f}", f"{p['speed']:.3f}",
-                                 f"{p['reward']:.3f}"])
+                writer.writerow(
+                    [
+                        spec.row,
+                        spec.seed,
+                        p["joint_steps"],
+                        f"{p['length']:.3f}",
+                        f"{p['speed']:.3f}",
+                        f"{p['reward']:.3f}",
+                    ]
+                )
 
 
-def comparison(algos: Sequence[str], seeds: Sequence[int], *, labels: Sequence[str] | None = None,
-               hyperparams: Sequence[dict[str, Any]] | None = None,
-               env_overrides: Sequence[dict[str, Any]] | None = None, **common: Any) -> list[RunSpec]:
+def comparison(
+    algos: Sequence[str],
+    seeds: Sequence[int],
+    *,
+    labels: Sequence[str] | None = None,
+    hyperparams: Sequence[dict[str, Any]] | None = None,
+    env_overrides: Sequence[dict[str, Any]] | None = None,
+    **common: Any,
+) -> list[RunSpec]:
     """The runs of ``algos`` (optionally with a label, hyperparams, env overrides each) x ``seeds``."""
     runs = []
     for i, algo in enumerate(algos):
         get_algo(algo)  # fail early on an unknown name
         for seed in seeds:
-            runs.append(RunSpec(
-                algo=algo, seed=int(seed), label=labels[i] if labels else "",
-                hyperparams=dict(hyperparams[i]) if hyperparams else {},
-                env_overrides=dict(env_overrides[i]) if env_overrides else {}, **common,
-            ))
+            runs.append(
+                RunSpec(
+                    algo=algo,
+                    seed=int(seed),
+                    label=labels[i] if labels else "",
+                    hyperparams=dict(hyperparams[i]) if hyperparams else {},
+                    env_overrides=dict(env_overrides[i]) if env_overrides else {},
+                    **common,
+                )
+            )
     return runs
 
 

@@ -14,16 +14,23 @@ from pathlib import Path
 
 def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``predictor`` with its ``collect``, ``train`` and ``evaluate`` subcommands."""
-    parser = subparsers.add_parser("predictor", help="trajectory predictors for the intention features",
-                                   description="Collect trajectory data, train and evaluate predictors.")
+    parser = subparsers.add_parser(
+        "predictor",
+        help="trajectory predictors for the intention features",
+        description="Collect trajectory data, train and evaluate predictors.",
+    )
     sub = parser.add_subparsers(dest="predictor_command", required=True)
 
     collect = sub.add_parser("collect", help="record trajectories from MultiAgentHighway-v0")
     collect.add_argument("--scenario", default="normal", choices=["sparse", "normal", "dense"])
     collect.add_argument("--episodes", type=int, default=20)
     collect.add_argument("--seed", type=int, default=0, help="episode i uses reset(seed=seed + i)")
-    collect.add_argument("--policy", default="random_idle", choices=["random_idle", "random"],
-                         help="AV driving policy: IDLE with prob --idle-prob, else uniform available action")
+    collect.add_argument(
+        "--policy",
+        default="random_idle",
+        choices=["random_idle", "random"],
+        help="AV driving policy: IDLE with prob --idle-prob, else uniform available action",
+    )
     collect.add_argument("--idle-prob", type=float, default=0.5)
     collect.add_argument("--config", default=None, help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
     collect.add_argument("--out", required=True, help="output .npz")
@@ -43,8 +50,12 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
     train.add_argument("--no-skip", action="store_true", help="gcn_gru only: no skip of the node features")
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
-    train.add_argument("--inputs", default="position_velocity", choices=["position_velocity", "position"],
-                       help="node features per frame (see GCNGRUPredictor)")
+    train.add_argument(
+        "--inputs",
+        default="position_velocity",
+        choices=["position_velocity", "position"],
+        help="node features per frame (see GCNGRUPredictor)",
+    )
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="cpu")
     train.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
@@ -52,8 +63,12 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
     evaluate.add_argument("--data", nargs="+", required=True, help="test .npz files (one table row group each)")
-    evaluate.add_argument("--weights", nargs="*", default=None,
-                          help="NAME=PATH of learned predictors (default: the shipped gcn_gru and lstm)")
+    evaluate.add_argument(
+        "--weights",
+        nargs="*",
+        default=None,
+        help="NAME=PATH of learned predictors (default: the shipped gcn_gru and lstm)",
+    )
     evaluate.add_argument("--markdown", default=None, help="also write the table to this Markdown file")
     evaluate.add_argument("--json", default=None, help="also write the metrics as JSON")
 
@@ -67,11 +82,17 @@ def run_predictor_command(args: argparse.Namespace) -> int:
         from sb3_mqlc.intent.data import collect
 
         config = json.loads(args.config) if args.config else None
-        data = collect(args.scenario, args.episodes, args.seed, args.policy, args.idle_prob, config=config,
-                       progress=not args.no_progress)
+        data = collect(
+            args.scenario,
+            args.episodes,
+            args.seed,
+            args.policy,
+            args.idle_prob,
+            config=config,
+            progress=not args.no_progress,
+        )
         path = data.save(args.out)
-        print(f"wrote {len(data)} samples ({data.meta['env_steps']} env steps, {args.episodes} episodes) "
-              f"to {path}")
+        print(f"wrote {len(data)} samples ({data.meta['env_steps']} env steps, {args.episodes} episodes) to {path}")
         return 0
     if args.predictor_command == "train":
         from sb3_mqlc.intent.data import TrajectoryDataset
@@ -82,13 +103,25 @@ def run_predictor_command(args: argparse.Namespace) -> int:
         kwargs = {"hidden": args.hidden, "residual": not args.no_residual, "inputs": args.inputs}
         if args.kind == "gcn_gru":
             kwargs["readout"], kwargs["skip"] = args.readout, not args.no_skip
-        config = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
-                             weight_decay=args.weight_decay, val_fraction=args.val_fraction,
-                             patience=args.patience, seed=args.seed, device=args.device,
-                             progress=not args.no_progress, threads=args.threads)
+        config = TrainConfig(
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            lr=args.lr,
+            weight_decay=args.weight_decay,
+            val_fraction=args.val_fraction,
+            patience=args.patience,
+            seed=args.seed,
+            device=args.device,
+            progress=not args.no_progress,
+            threads=args.threads,
+        )
         predictor, report = train_predictor(args.kind, data, config, **kwargs)
-        meta = {"data": [str(p) for p in args.data], "samples": len(data), "train": report,
-                "command": "sb3-mqlc " + " ".join(sys.argv[1:]) if sys.argv else ""}
+        meta = {
+            "data": [str(p) for p in args.data],
+            "samples": len(data),
+            "train": report,
+            "command": "sb3-mqlc " + " ".join(sys.argv[1:]) if sys.argv else "",
+        }
         path = save_predictor(predictor, args.out, meta)
         print(f"best val MSE {report['best_val_mse']:.4f} m^2 at epoch {report['best_epoch']}; wrote {path}")
         return 0

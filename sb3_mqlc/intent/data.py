@@ -48,8 +48,15 @@ class TrajectoryDataset:
         return np.unique(self.episode)
 
     def subset(self, index: np.ndarray) -> TrajectoryDataset:
-        return TrajectoryDataset(self.history[index], self.mask[index], self.target[index],
-                                 self.episode[index], self.step[index], self.agent[index], dict(self.meta))
+        return TrajectoryDataset(
+            self.history[index],
+            self.mask[index],
+            self.target[index],
+            self.episode[index],
+            self.step[index],
+            self.agent[index],
+            dict(self.meta),
+        )
 
     def split_episodes(self, fraction: float, seed: int = 0) -> tuple[TrajectoryDataset, TrajectoryDataset]:
         """(rest, held-out) with about ``fraction`` of the episodes held out (at least one)."""
@@ -67,15 +74,29 @@ class TrajectoryDataset:
         cat = np.concatenate
         episode = cat([p.episode.astype(np.int64) + i * 10**6 for i, p in enumerate(parts)])
         meta = {"parts": [p.meta for p in parts]}
-        return cls(cat([p.history for p in parts]), cat([p.mask for p in parts]), cat([p.target for p in parts]),
-                   episode, cat([p.step for p in parts]), cat([p.agent for p in parts]), meta)
+        return cls(
+            cat([p.history for p in parts]),
+            cat([p.mask for p in parts]),
+            cat([p.target for p in parts]),
+            episode,
+            cat([p.step for p in parts]),
+            cat([p.agent for p in parts]),
+            meta,
+        )
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, history=self.history, mask=self.mask, target=self.target,
-                            episode=self.episode, step=self.step, agent=self.agent,
-                            meta=np.array(json.dumps(self.meta)))
+        np.savez_compressed(
+            path,
+            history=self.history,
+            mask=self.mask,
+            target=self.target,
+            episode=self.episode,
+            step=self.step,
+            agent=self.agent,
+            meta=np.array(json.dumps(self.meta)),
+        )
         return path
 
     @classmethod
@@ -85,8 +106,15 @@ class TrajectoryDataset:
             raise FileNotFoundError(f"trajectory data file {str(path)!r} does not exist")
         try:
             with np.load(path, allow_pickle=False) as f:
-                return cls(f["history"], f["mask"], f["target"], f["episode"], f["step"], f["agent"],
-                           json.loads(str(f["meta"])))
+                return cls(
+                    f["history"],
+                    f["mask"],
+                    f["target"],
+                    f["episode"],
+                    f["step"],
+                    f["agent"],
+                    json.loads(str(f["meta"])),
+                )
         except (KeyError, ValueError, OSError) as exc:
             raise ValueError(f"{str(path)!r} is not an sb3_mqlc trajectory data file: {exc}") from exc
 
@@ -100,8 +128,15 @@ def driving_action(rng: np.random.Generator, action_mask: np.ndarray, idle_prob:
     return actions
 
 
-def collect(scenario: str = "normal", episodes: int = 10, seed: int = 0, policy: str = "random_idle",
-            idle_prob: float = 0.5, config: dict | None = None, progress: bool = False) -> TrajectoryDataset:
+def collect(
+    scenario: str = "normal",
+    episodes: int = 10,
+    seed: int = 0,
+    policy: str = "random_idle",
+    idle_prob: float = 0.5,
+    config: dict | None = None,
+    progress: bool = False,
+) -> TrajectoryDataset:
     """Run ``episodes`` episodes (seeds ``seed .. seed + episodes - 1``) and record every agent-step.
 
     :param scenario: env scenario
@@ -148,10 +183,23 @@ def collect(scenario: str = "normal", episodes: int = 10, seed: int = 0, policy:
             t += 1
         steps += t
     env.close()
-    meta = {"scenario": scenario, "episodes": int(episodes), "seeds": [int(seed), int(seed) + int(episodes) - 1],
-            "policy": policy, "idle_prob": float(idle_prob), "env_steps": steps, "config": config or {},
-            "history_length": int(columns["history"][0].shape[0]), "horizon_steps": 1}
+    meta = {
+        "scenario": scenario,
+        "episodes": int(episodes),
+        "seeds": [int(seed), int(seed) + int(episodes) - 1],
+        "policy": policy,
+        "idle_prob": float(idle_prob),
+        "env_steps": steps,
+        "config": config or {},
+        "history_length": int(columns["history"][0].shape[0]),
+        "horizon_steps": 1,
+    }
     return TrajectoryDataset(
-        np.stack(columns["history"]).astype(np.float32), np.stack(columns["mask"]),
-        np.stack(columns["target"]).astype(np.float32), np.array(columns["episode"], dtype=np.int64),
-        np.array(columns["step"], dtype=np.int64), np.array(columns["agent"], dtype=np.int64), meta)
+        np.stack(columns["history"]).astype(np.float32),
+        np.stack(columns["mask"]),
+        np.stack(columns["target"]).astype(np.float32),
+        np.array(columns["episode"], dtype=np.int64),
+        np.array(columns["step"], dtype=np.int64),
+        np.array(columns["agent"], dtype=np.int64),
+        meta,
+    )

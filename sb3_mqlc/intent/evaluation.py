@@ -29,9 +29,13 @@ def displacement_errors(predictor: TrajectoryPredictor, data: TrajectoryDataset)
     others = present.copy()
     others[:, 0] = False
     values = err[present]
-    return {"ade": float(values.mean()), "fde": float(values.mean()),
-            "ade_others": float(err[others].mean()) if others.any() else float("nan"),
-            "p95": float(np.percentile(values, 95)), "points": int(present.sum())}
+    return {
+        "ade": float(values.mean()),
+        "fde": float(values.mean()),
+        "ade_others": float(err[others].mean()) if others.any() else float("nan"),
+        "p95": float(np.percentile(values, 95)),
+        "points": int(present.sum()),
+    }
 
 
 def default_predictors(weights: dict[str, str | Path] | None = None) -> dict[str, TrajectoryPredictor]:
@@ -50,17 +54,25 @@ def evaluate_all(predictors: dict[str, TrajectoryPredictor], paths: list[str | P
     out = []
     for path in paths:
         data = TrajectoryDataset.load(path)
-        out.append({"data": str(path), "scenario": data.meta.get("scenario", Path(path).stem),
-                    "episodes": int(len(data.episodes)), "samples": len(data),
-                    "seeds": data.meta.get("seeds"),
-                    "results": {name: displacement_errors(p, data) for name, p in predictors.items()}})
+        out.append(
+            {
+                "data": str(path),
+                "scenario": data.meta.get("scenario", Path(path).stem),
+                "episodes": int(len(data.episodes)),
+                "samples": len(data),
+                "seeds": data.meta.get("seeds"),
+                "results": {name: displacement_errors(p, data) for name, p in predictors.items()},
+            }
+        )
     return out
 
 
 def markdown_table(results: list[dict[str, Any]]) -> str:
     """The ADE/FDE table (metres), one block of rows per scenario, best ADE in bold."""
-    lines = ["| scenario | predictor | ADE [m] | FDE [m] | ADE others [m] | P95 [m] | points |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| scenario | predictor | ADE [m] | FDE [m] | ADE others [m] | P95 [m] | points |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for entry in results:
         res = entry["results"]
         names = [n for n in ORDER if n in res] + [n for n in res if n not in ORDER]
@@ -68,6 +80,8 @@ def markdown_table(results: list[dict[str, Any]]) -> str:
         for name in names:
             r = res[name]
             ade = f"**{r['ade']:.3f}**" if r["ade"] == best else f"{r['ade']:.3f}"
-            lines.append(f"| {entry['scenario']} | {name} | {ade} | {r['fde']:.3f} | {r['ade_others']:.3f} | "
-                         f"{r['p95']:.3f} | {r['points']} |")
+            lines.append(
+                f"| {entry['scenario']} | {name} | {ade} | {r['fde']:.3f} | {r['ade_others']:.3f} | "
+                f"{r['p95']:.3f} | {r['points']} |"
+            )
     return "\n".join(lines)

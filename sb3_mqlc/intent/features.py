@@ -50,8 +50,14 @@ class IntentionFeatures:
     :param dt: the policy period [s]
     """
 
-    def __init__(self, predictor: TrajectoryPredictor | None, layout: ObservationLayout, agents: int,
-                 history_length: int = 3, dt: float = 1.0) -> None:
+    def __init__(
+        self,
+        predictor: TrajectoryPredictor | None,
+        layout: ObservationLayout,
+        agents: int,
+        history_length: int = 3,
+        dt: float = 1.0,
+    ) -> None:
         self.predictor = predictor
         self.layout = layout
         self.histories = AgentHistories(agents, history_length, dt)
@@ -61,8 +67,13 @@ class IntentionFeatures:
         self.histories.clear()
         self.last_inputs = None
 
-    def observe(self, step: int, ids: Sequence[Sequence[Hashable]], positions: Sequence[np.ndarray],
-                velocities: Sequence[np.ndarray]) -> np.ndarray:
+    def observe(
+        self,
+        step: int,
+        ids: Sequence[Sequence[Hashable]],
+        positions: Sequence[np.ndarray],
+        velocities: Sequence[np.ndarray],
+    ) -> np.ndarray:
         """Update every agent's history at policy step ``step`` and predict.
 
         :param ids: per agent, the identities of its observed vehicles, ego first (k_i + 1 <= V)
@@ -80,8 +91,7 @@ class IntentionFeatures:
         origins = np.zeros((n, 2))
         for agent, (agent_ids, pos, vel) in enumerate(zip(ids, positions, velocities)):
             if not 1 <= len(agent_ids) <= v:
-                raise ValueError(f"agent {agent} observes {len(agent_ids)} vehicles; "
-                                 f"expected 1..{v} (ego first)")
+                raise ValueError(f"agent {agent} observes {len(agent_ids)} vehicles; expected 1..{v} (ego first)")
             memory = self.histories[agent]
             memory.update(step, agent_ids, pos, vel)
             k = len(agent_ids)

@@ -61,9 +61,7 @@ class AgentHistory:
         track = self._tracks.get(vehicle_id)
         return 0 if track is None else len(track)
 
-    def update(
-        self, step: int, ids: Sequence[Hashable], positions: np.ndarray, velocities: np.ndarray
-    ) -> None:
+    def update(self, step: int, ids: Sequence[Hashable], positions: np.ndarray, velocities: np.ndarray) -> None:
         """Record what the agent observes at policy step ``step``.
 
         :param step: the policy step index (0 at reset). The same step again replaces that frame
@@ -77,8 +75,9 @@ class AgentHistory:
         positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         velocities = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
         if len(ids) != len(positions) or len(ids) != len(velocities):
-            raise ValueError(f"ids, positions and velocities disagree: {len(ids)}, {len(positions)}, "
-                             f"{len(velocities)} rows")
+            raise ValueError(
+                f"ids, positions and velocities disagree: {len(ids)}, {len(positions)}, {len(velocities)} rows"
+            )
         if self.step is not None and step < self.step:
             self.clear()
         replace = self.step == step

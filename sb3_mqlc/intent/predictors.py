@@ -68,8 +68,7 @@ class TrajectoryPredictor:
         """Predicted positions [m] of every vehicle ``horizon`` steps ahead; absent ones are 0."""
         hist, m, single = _as_batch(history, mask)
         if hist.shape[1] < self.min_history:
-            raise ValueError(f"{self.name} needs at least {self.min_history} history frames, "
-                             f"got {hist.shape[1]}")
+            raise ValueError(f"{self.name} needs at least {self.min_history} history frames, got {hist.shape[1]}")
         out = self._predict(hist, m) * m[..., None]
         return out[0] if single else out.reshape(np.shape(history)[:-3] + out.shape[-2:])
 
@@ -122,7 +121,7 @@ def dense_gcn_adjacency(pos: torch.Tensor, mask: torch.Tensor, radius: float) ->
     """
     dist = torch.cdist(pos, pos)
     both = mask[..., :, None] * mask[..., None, :]
-    adj = ((dist < radius).to(pos.dtype) * both)
+    adj = (dist < radius).to(pos.dtype) * both
     eye = torch.eye(pos.shape[-2], dtype=pos.dtype, device=pos.device)
     adj = torch.maximum(adj, eye.expand_as(adj))
     inv_sqrt = adj.sum(-1).rsqrt()
@@ -146,8 +145,16 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
     min_history = 1
     INPUTS: ClassVar[dict[str, int]] = {"position": 3, "position_velocity": 5}
 
-    def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity") -> None:
+    def __init__(
+        self,
+        vehicles: int = 5,
+        history_length: int = 3,
+        hidden: int = 256,
+        horizon: int = 1,
+        residual: bool = True,
+        dt: float = 1.0,
+        inputs: str = "position_velocity",
+    ) -> None:
         nn.Module.__init__(self)
         TrajectoryPredictor.__init__(self, horizon)
         for name, value in (("vehicles", vehicles), ("history_length", history_length), ("hidden", hidden)):
@@ -163,15 +170,24 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
 
     def config(self) -> dict[str, Any]:
         """Constructor arguments (saved with the weights)."""
-        return {"vehicles": self.vehicles, "history_length": self.history_length, "hidden": self.hidden,
-                "horizon": self.horizon, "residual": self.residual, "dt": self.dt, "inputs": self.inputs}
+        return {
+            "vehicles": self.vehicles,
+            "history_length": self.history_length,
+            "hidden": self.hidden,
+            "horizon": self.horizon,
+            "residual": self.residual,
+            "dt": self.dt,
+            "inputs": self.inputs,
+        }
 
     def forward(self, history: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """``(B, T_P, V, 2)`` positions [m], mask ``(B, V)`` -> ``(B, V, 2)`` positions [m]."""
         b, t, v, _ = history.shape
         if (t, v) != (self.history_length, self.vehicles):
-            raise ValueError(f"{self.name} was built for T_P={self.history_length}, V={self.vehicles}; "
-                             f"got a history of shape {tuple(history.shape)}")
+            raise ValueError(
+                f"{self.name} was built for T_P={self.history_length}, V={self.vehicles}; "
+                f"got a history of shape {tuple(history.shape)}"
+            )
         m = history.new_ones(b, v) if mask is None else mask.to(history.dtype)
         parts = [history / self.scale]
         if self.inputs == "position_velocity":
@@ -208,8 +224,10 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
             torch.set_num_threads(self.inference_threads)
         try:
             with torch.no_grad():
-                out = self(torch.as_tensor(hist, dtype=param.dtype, device=param.device),
-                           torch.as_tensor(mask, device=param.device))
+                out = self(
+                    torch.as_tensor(hist, dtype=param.dtype, device=param.device),
+                    torch.as_tensor(mask, device=param.device),
+                )
         finally:
             if switch:
                 torch.set_num_threads(threads)
@@ -231,9 +249,19 @@ class GCNGRUPredictor(NeuralPredictor):
 
     name = "gcn_gru"
 
-    def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity",
-                 readout: str = "flatten", radius: float = 0.3, skip: bool = True) -> None:
+    def __init__(
+        self,
+        vehicles: int = 5,
+        history_length: int = 3,
+        hidden: int = 256,
+        horizon: int = 1,
+        residual: bool = True,
+        dt: float = 1.0,
+        inputs: str = "position_velocity",
+        readout: str = "flatten",
+        radius: float = 0.3,
+        skip: bool = True,
+    ) -> None:
         super().__init__(vehicles, history_length, hidden, horizon, residual, dt, inputs)
         if readout not in ("flatten", "mean"):
             raise ValueError(f"readout must be 'flatten' or 'mean', got {readout!r}")
@@ -272,8 +300,16 @@ class LSTMPredictor(NeuralPredictor):
 
     name = "lstm"
 
-    def __init__(self, vehicles: int = 5, history_length: int = 3, hidden: int = 256, horizon: int = 1,
-                 residual: bool = True, dt: float = 1.0, inputs: str = "position_velocity") -> None:
+    def __init__(
+        self,
+        vehicles: int = 5,
+        history_length: int = 3,
+        hidden: int = 256,
+        horizon: int = 1,
+        residual: bool = True,
+        dt: float = 1.0,
+        inputs: str = "position_velocity",
+    ) -> None:
         super().__init__(vehicles, history_length, hidden, horizon, residual, dt, inputs)
         self.lstm = nn.LSTM(self.vehicles * self.in_features, self.hidden, batch_first=True)
         self.fc = nn.Linear(self.hidden, self.vehicles * 2)

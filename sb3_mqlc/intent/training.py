@@ -58,9 +58,11 @@ def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> 
 
 
 def _tensors(data: TrajectoryDataset, device: str) -> tuple[torch.Tensor, ...]:
-    return (torch.as_tensor(data.history, dtype=torch.float32, device=device),
-            torch.as_tensor(data.mask, dtype=torch.bool, device=device),
-            torch.as_tensor(data.target, dtype=torch.float32, device=device))
+    return (
+        torch.as_tensor(data.history, dtype=torch.float32, device=device),
+        torch.as_tensor(data.mask, dtype=torch.bool, device=device),
+        torch.as_tensor(data.target, dtype=torch.float32, device=device),
+    )
 
 
 def dataset_mse(predictor: NeuralPredictor, data: TrajectoryDataset, batch_size: int = 4096) -> float:
@@ -80,9 +82,13 @@ def dataset_mse(predictor: NeuralPredictor, data: TrajectoryDataset, batch_size:
     return total / max(count, 1.0)
 
 
-def train_predictor(kind: str, data: TrajectoryDataset, config: TrainConfig | None = None,
-                    val_data: TrajectoryDataset | None = None, **predictor_kwargs: Any
-                    ) -> tuple[NeuralPredictor, dict[str, Any]]:
+def train_predictor(
+    kind: str,
+    data: TrajectoryDataset,
+    config: TrainConfig | None = None,
+    val_data: TrajectoryDataset | None = None,
+    **predictor_kwargs: Any,
+) -> tuple[NeuralPredictor, dict[str, Any]]:
     """Train a fresh ``kind`` predictor ("gcn_gru" or "lstm") on ``data`` with MSE.
 
     :param val_data: validation samples; by default ``config.val_fraction`` of ``data``'s episodes
@@ -108,8 +114,9 @@ def train_predictor(kind: str, data: TrajectoryDataset, config: TrainConfig | No
     generator = torch.Generator().manual_seed(config.seed)
     cv = ConstantVelocityPredictor(predictor.horizon)
     cv_pred = cv.predict(val_data.history, val_data.mask)
-    cv_val = float((((cv_pred - val_data.target) ** 2) * val_data.mask[..., None]).sum()
-                   / max(2.0 * val_data.mask.sum(), 1.0))
+    cv_val = float(
+        (((cv_pred - val_data.target) ** 2) * val_data.mask[..., None]).sum() / max(2.0 * val_data.mask.sum(), 1.0)
+    )
     history: dict[str, list[float]] = {"train_mse": [], "val_mse": []}
     best_val, best_epoch, best_state, stale = float("inf"), -1, None, 0
     epochs = range(config.epochs)
@@ -141,17 +148,25 @@ def train_predictor(kind: str, data: TrajectoryDataset, config: TrainConfig | No
         else:
             stale += 1
         if bar is not None:
-            bar.set_postfix(train=f"{total / count:.4f}", val=f"{val:.4f}", best=f"{best_val:.4f}",
-                            cv=f"{cv_val:.4f}")
+            bar.set_postfix(train=f"{total / count:.4f}", val=f"{val:.4f}", best=f"{best_val:.4f}", cv=f"{cv_val:.4f}")
         if stale >= config.patience:
             break
     if bar is not None:
         bar.close()
     predictor.load_state_dict(best_state)
-    report = {"kind": kind, "config": asdict(config), "predictor": predictor.config(),
-              "train_samples": len(train_data), "val_samples": len(val_data),
-              "train_episodes": int(len(train_data.episodes)), "val_episodes": int(len(val_data.episodes)),
-              "epochs_run": len(history["val_mse"]), "best_epoch": best_epoch, "best_val_mse": best_val,
-              "constant_velocity_val_mse": cv_val, "seconds": time.perf_counter() - start,
-              "history": {k: [float(x) for x in vals] for k, vals in history.items()}}
+    report = {
+        "kind": kind,
+        "config": asdict(config),
+        "predictor": predictor.config(),
+        "train_samples": len(train_data),
+        "val_samples": len(val_data),
+        "train_episodes": int(len(train_data.episodes)),
+        "val_episodes": int(len(val_data.episodes)),
+        "epochs_run": len(history["val_mse"]),
+        "best_epoch": best_epoch,
+        "best_val_mse": best_val,
+        "constant_velocity_val_mse": cv_val,
+        "seconds": time.perf_counter() - start,
+        "history": {k: [float(x) for x in vals] for k, vals in history.items()},
+    }
     return predictor.eval(), report

@@ -39,8 +39,17 @@ def save_predictor(predictor: NeuralPredictor, path: str | Path, meta: dict[str,
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().clone() for k, v in predictor.state_dict().items()}
-    torch.save({"format": FORMAT, "version": VERSION, "kind": predictor.name, "config": predictor.config(),
-                "state_dict": state, "meta": dict(meta or {})}, path)
+    torch.save(
+        {
+            "format": FORMAT,
+            "version": VERSION,
+            "kind": predictor.name,
+            "config": predictor.config(),
+            "state_dict": state,
+            "meta": dict(meta or {}),
+        },
+        path,
+    )
     return path
 
 
@@ -52,17 +61,21 @@ def read_weights(path: str | Path) -> dict[str, Any]:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, not a torch file, pickled code, ...
-        raise ValueError(f"{str(path)!r} is not a readable sb3_mqlc predictor weights file "
-                         f"(torch.load(weights_only=True) failed: {type(exc).__name__}: {exc})") from exc
+        raise ValueError(
+            f"{str(path)!r} is not a readable sb3_mqlc predictor weights file "
+            f"(torch.load(weights_only=True) failed: {type(exc).__name__}: {exc})"
+        ) from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise ValueError(f"{str(path)!r} is not an sb3_mqlc predictor weights file "
-                         f"(no format={FORMAT!r} tag)")
+        raise ValueError(f"{str(path)!r} is not an sb3_mqlc predictor weights file (no format={FORMAT!r} tag)")
     if payload.get("version") != VERSION:
-        raise ValueError(f"{str(path)!r} has weights format version {payload.get('version')!r}; "
-                         f"this sb3_mqlc reads version {VERSION}")
+        raise ValueError(
+            f"{str(path)!r} has weights format version {payload.get('version')!r}; "
+            f"this sb3_mqlc reads version {VERSION}"
+        )
     if payload.get("kind") not in NEURAL_PREDICTORS:
-        raise ValueError(f"{str(path)!r} holds predictor kind {payload.get('kind')!r}; "
-                         f"known kinds: {sorted(NEURAL_PREDICTORS)}")
+        raise ValueError(
+            f"{str(path)!r} holds predictor kind {payload.get('kind')!r}; known kinds: {sorted(NEURAL_PREDICTORS)}"
+        )
     for key in ("config", "state_dict"):
         if not isinstance(payload.get(key), dict):
             raise ValueError(f"{str(path)!r} has no {key!r} dict")
@@ -76,8 +89,10 @@ def load_predictor(path: str | Path) -> NeuralPredictor:
         predictor = make_predictor(payload["kind"], **payload["config"])
         predictor.load_state_dict(payload["state_dict"], strict=True)
     except (TypeError, RuntimeError, ValueError) as exc:
-        raise ValueError(f"{str(path)!r}: the saved parameters do not fit a {payload['kind']} predictor "
-                         f"with config {payload['config']}: {exc}") from exc
+        raise ValueError(
+            f"{str(path)!r}: the saved parameters do not fit a {payload['kind']} predictor "
+            f"with config {payload['config']}: {exc}"
+        ) from exc
     predictor.meta = payload.get("meta", {})
     return predictor.eval()
 
@@ -90,20 +105,24 @@ def validate_intention(value: Any) -> None:
     if value is None:
         return
     if not isinstance(value, (str, Path)):
-        raise ValueError(f"intention must be None, one of {list(INTENTION_NAMES)} or a path to predictor "
-                         f"weights, got {value!r}")
+        raise ValueError(
+            f"intention must be None, one of {list(INTENTION_NAMES)} or a path to predictor weights, got {value!r}"
+        )
     if str(value) in INTENTION_NAMES:
         return
     path = Path(value)
     if path.suffix != ".pt" and not path.exists():
-        raise ValueError(f"intention must be None, one of {list(INTENTION_NAMES)} or a path to a predictor "
-                         f"weights file (.pt), got {value!r}")
+        raise ValueError(
+            f"intention must be None, one of {list(INTENTION_NAMES)} or a path to a predictor "
+            f"weights file (.pt), got {value!r}"
+        )
     if not path.is_file():
         raise FileNotFoundError(f"intention weights file {str(path)!r} does not exist")
 
 
-def resolve_predictor(value: str | Path, vehicles: int | None = None, history_length: int | None = None,
-                      dt: float | None = None) -> TrajectoryPredictor:
+def resolve_predictor(
+    value: str | Path, vehicles: int | None = None, history_length: int | None = None, dt: float | None = None
+) -> TrajectoryPredictor:
     """The predictor named by the env option ``intention`` (weights cached per file and mtime).
 
     ``vehicles`` (V), ``history_length`` (T_P) and ``dt`` (the policy period [s]), when given, must
@@ -120,9 +139,11 @@ def resolve_predictor(value: str | Path, vehicles: int | None = None, history_le
     for name, value_wanted in wanted.items():
         have = getattr(predictor, name)
         if value_wanted is not None and abs(float(have) - float(value_wanted)) > 1e-9:
-            raise ValueError(f"predictor weights {str(path)!r} were trained for {name}={have}, but the env "
-                             f"needs {name}={value_wanted} (observed_vehicles, T_P, 1 / policy_frequency); "
-                             f"train weights for this setting with `sb3-mqlc predictor train`")
+            raise ValueError(
+                f"predictor weights {str(path)!r} were trained for {name}={have}, but the env "
+                f"needs {name}={value_wanted} (observed_vehicles, T_P, 1 / policy_frequency); "
+                f"train weights for this setting with `sb3-mqlc predictor train`"
+            )
     return predictor
 
 

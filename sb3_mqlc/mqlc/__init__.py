@@ -1,15 +1,8 @@
 """MQLC (Mix Q-learning for Lane Changing) and its QCOMBO baseline."""
 
+from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
 from sb3_mqlc.mqlc.mqlc import MQLC
-from sb3_mqlc.mqlc.policies import (
-    ARBITRATION_MODES,
-    ArbitrationResult,
-    MlpPolicy,
-    MQLCPolicy,
-    MQLCQNetwork,
-    MultiAgentHighwayPolicy,
-    arbitrate,
-)
+from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MQLCQNetwork, MultiAgentHighwayPolicy
 from sb3_mqlc.mqlc.qcombo import QCOMBO
 
 __all__ = [

@@ -33,8 +33,10 @@ from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
+from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.mqlc.policies import ARBITRATION_MODES, MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy, check_joint_spaces
+from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
+from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy
 
 SelfMQLC = TypeVar("SelfMQLC", bound="MQLC")
 
@@ -422,6 +424,11 @@ class MQLC(OffPolicyAlgorithm):
                         f"load it with an env of {saved_n} controlled vehicles (or train a new model)"
                     )
         return super().load(
-            path, env=env, device=device, custom_objects=custom_objects,
-            print_system_info=print_system_info, force_reset=force_reset, **kwargs,
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
         )

@@ -4,13 +4,12 @@
 - Global Q_omega(s, .) -> 5^N values over the joint observation ``s = (o_1, ..., o_N)``; joint
   index ``sum_i a_i 5^i`` (:mod:`sb3_mqlc.common.joint_actions`).
 - Each has a target copy with its own features extractor; no layer is shared between the two.
-- :func:`arbitrate` is the paper's Algorithm 1 (execution), used by ``predict`` and by collection.
+- :func:`~sb3_mqlc.mqlc.arbitration.arbitrate` (Algorithm 1, execution) lives in ``arbitration.py``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -21,152 +20,10 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
+from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-
-ARBITRATION_MODES = ("priority", "individual", "global")
-"""``priority``: MQLC (Algorithm 1); ``individual``: each agent acts on Q_theta (QCOMBO);
-``global``: argmax of Q_omega over all joint actions (no priority)."""
-
-
-def check_joint_spaces(
-    observation_space: spaces.Space, action_space: spaces.Space, max_joint_actions: int = MAX_JOINT_ACTIONS
-) -> tuple[int, int]:
-    """Validate a multi-agent env's spaces for MQLC and return ``(n_agents, n_actions)``.
-
-    :raises TypeError: the action space is not ``MultiDiscrete`` or the observation not a ``Box``
-    :raises ValueError: unequal or multi-dimensional action sizes, an observation that is not
-        ``(N, V, F)`` with the same N, or a global head above ``max_joint_actions``
-    """
-    if not isinstance(action_space, spaces.MultiDiscrete):
-        raise TypeError(
-            f"MQLC needs a MultiDiscrete([n] * N) action space (one discrete action per agent), got {action_space}"
-        )
-    nvec = np.asarray(action_space.nvec)
-    if nvec.ndim != 1 or len(np.unique(nvec)) != 1:
-        raise ValueError(
-            "MQLC needs every agent to have the same number of actions, MultiDiscrete([n] * N); "
-            f"got nvec={nvec.tolist()}"
-        )
-    if not isinstance(observation_space, spaces.Box):
-        raise TypeError(f"MQLC needs a Box(N, V, F) observation space, got {observation_space}")
-    n_agents, n_actions = int(nvec.shape[0]), int(nvec[0])
-    if len(observation_space.shape) != 3 or observation_space.shape[0] != n_agents:
-        raise ValueError(
-            f"MQLC needs a Box(N, V, F) observation with N = {n_agents} (the number of agents in the action "
-            f"space), got shape {observation_space.shape}"
-        )
-    size = n_joint_actions(n_agents, n_actions)
-    if size > max_joint_actions:
-        raise ValueError(
-            f"the global Q head would have {n_actions}^{n_agents} = {size} outputs, above the bound "
-            f"max_joint_actions={max_joint_actions} (e.g. at most 6 agents with 5 actions); "
-            "use fewer agents or raise max_joint_actions"
-        )
-    return n_agents, n_actions
-
-
-class ArbitrationResult(NamedTuple):
-    """What :func:`arbitrate` decided, per env in the batch.
-
-    :param actions: ``(B, N)`` executed joint action
-    :param high_priority: ``(B, N)`` agents with urgency above the threshold
-    :param candidates: ``(B, N, A)`` the actions each agent proposed to the global Q
-    """
-
-    actions: th.Tensor
-    high_priority: th.Tensor
-    candidates: th.Tensor
-
-
-def arbitrate(
-    individual_q: th.Tensor,
-    urgency_values: th.Tensor,
-    global_q: th.Tensor | Callable[[], th.Tensor] | None,
-    *,
-    arbitration: str = "priority",
-    top_n: int = 2,
-    urgency_threshold: float = 1.0,
-    exploration_rate: float = 0.0,
-    temperature: float | None = None,
-    joint_table: th.Tensor | None = None,
-) -> ArbitrationResult:
-    """Algorithm 1: priority-gated choice of the joint action, vectorised over a batch of envs.
-
-    Each agent ranks its actions by a score: ``Q_theta`` when greedy; with ``temperature`` set,
-    ``Q_theta / T + Gumbel`` noise (so its top-k is a sample without replacement from
-    ``softmax(Q_theta / T)``, Boltzmann exploration); otherwise, with probability
-    ``exploration_rate`` (SB3's epsilon), uniform random scores. Then, per mode:
-
-    - ``"priority"``: a high-priority agent (urgency > threshold) proposes its best action, a
-      low-priority one its top ``top_n``; the global Q scores every joint action of the Cartesian
-      product of the proposals and the best one is executed (greedy).
-    - ``"individual"``: every agent executes its best-scored action; the global Q is not used.
-    - ``"global"``: every agent proposes all actions (argmax of Q_omega over all joint actions);
-      under exploration an exploring agent proposes only its sampled action (epsilon: a uniform
-      one; Boltzmann: the joint action is sampled from ``softmax(Q_omega / T)`` instead).
-
-    :param individual_q: ``(B, N, A)`` Q_theta of each agent's observation
-    :param urgency_values: ``(B, N)`` urgency (Eq. 14)
-    :param global_q: ``(B, A^N)`` Q_omega; or a callable ``f(allowed)`` computing it on demand,
-        given the ``(B, A^N)`` mask of the joint actions in the product (it need only be right
-        where ``allowed`` is true); or ``None`` (only for ``"individual"``)
-    :param arbitration: ``"priority" | "individual" | "global"``
-    :param top_n: proposals of a low-priority agent
-    :param urgency_threshold: epsilon of Eq. 13
-    :param exploration_rate: probability that an agent explores (epsilon-greedy); 0 when greedy
-    :param temperature: Boltzmann temperature; ``None`` for epsilon-greedy / greedy
-    :param joint_table: ``(A^N, N)`` from :func:`joint_action_table` (built if ``None``)
-    """
-    if arbitration not in ARBITRATION_MODES:
-        raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-    batch, n_agents, n_actions = individual_q.shape
-    device = individual_q.device
-    high = urgency_values > urgency_threshold
-    boltzmann = temperature is not None and temperature > 0
-    explore = th.zeros(batch, n_agents, dtype=th.bool, device=device)
-    if boltzmann:
-        scores = individual_q / temperature + _gumbel(individual_q.shape, device)
-    else:
-        scores = individual_q
-        if exploration_rate > 0:
-            explore = th.rand(batch, n_agents, device=device) < exploration_rate
-            scores = th.where(explore.unsqueeze(-1), th.rand(scores.shape, device=device), scores)
-
-    if arbitration == "individual":
-        actions = scores.argmax(dim=-1)
-        candidates = nn.functional.one_hot(actions, n_actions).bool()
-        return ArbitrationResult(actions, high, candidates)
-
-    if joint_table is None:
-        joint_table = joint_action_table(n_agents, n_actions, device)
-    if arbitration == "priority":
-        ranks = scores.argsort(dim=-1, descending=True).argsort(dim=-1)  # 0 = best
-        k = th.where(high, 1, int(top_n)).unsqueeze(-1)
-        candidates = ranks < k
-    elif boltzmann:
-        candidates = th.ones_like(scores, dtype=th.bool)
-    else:
-        candidates = th.where(
-            explore.unsqueeze(-1),
-            nn.functional.one_hot(scores.argmax(dim=-1), n_actions).bool(),
-            th.ones_like(scores, dtype=th.bool),
-        )
-
-    agent_index = th.arange(n_agents, device=device).unsqueeze(0)
-    allowed = candidates[:, agent_index, joint_table].all(dim=-1)  # (B, A^N): in the product?
-    q_joint = global_q(allowed) if callable(global_q) else global_q
-    if q_joint is None:
-        raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
-    if arbitration == "global" and boltzmann:
-        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)
-    best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
-    return ArbitrationResult(joint_table[best], high, candidates)
-
-
-def _gumbel(shape: th.Size, device: th.device) -> th.Tensor:
-    uniform = th.rand(shape, device=device).clamp(1e-10, 1.0 - 1e-7)
-    return -th.log(-th.log(uniform))
+from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
 
 
 class MQLCQNetwork(BasePolicy):
@@ -226,7 +83,9 @@ class MQLCQNetwork(BasePolicy):
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
-            net_arch=self.net_arch, features_dim=self.features_dim, activation_fn=self.activation_fn,
+            net_arch=self.net_arch,
+            features_dim=self.features_dim,
+            activation_fn=self.activation_fn,
             features_extractor=self.features_extractor,
         )
         return data
@@ -314,9 +173,7 @@ class MQLCPolicy(BasePolicy):
         low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
         self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
         self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
-        self.register_buffer(
-            "joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False
-        )
+        self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
         self._build(lr_schedule)
 
     # --- networks --------------------------------------------------------------------------------
@@ -339,22 +196,31 @@ class MQLCPolicy(BasePolicy):
     def _make_q(self, obs_space, act_space, extractor_class, extractor_kwargs) -> MQLCQNetwork:
         extractor = extractor_class(obs_space, **extractor_kwargs)
         return MQLCQNetwork(
-            obs_space, act_space, extractor, extractor.features_dim, self.net_arch, self.activation_fn,
+            obs_space,
+            act_space,
+            extractor,
+            extractor.features_dim,
+            self.net_arch,
+            self.activation_fn,
             normalize_images=self.normalize_images,
         ).to(self.device)
 
     def make_individual_q(self) -> MQLCQNetwork:
         """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
         return self._make_q(
-            self.agent_observation_space, spaces.Discrete(self.n_actions),
-            self.features_extractor_class, self.features_extractor_kwargs,
+            self.agent_observation_space,
+            spaces.Discrete(self.n_actions),
+            self.features_extractor_class,
+            self.features_extractor_kwargs,
         )
 
     def make_global_q(self) -> MQLCQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
         return self._make_q(
-            self.observation_space, self.joint_action_space,
-            self.global_features_extractor_class, self.global_features_extractor_kwargs,
+            self.observation_space,
+            self.joint_action_space,
+            self.global_features_extractor_class,
+            self.global_features_extractor_kwargs,
         )
 
     def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
@@ -439,6 +305,10 @@ class MlpPolicy(MQLCPolicy):
         **kwargs: Any,
     ) -> None:
         super().__init__(
-            observation_space, action_space, lr_schedule, *args,
-            features_extractor_class=features_extractor_class, **kwargs,
+            observation_space,
+            action_space,
+            lr_schedule,
+            *args,
+            features_extractor_class=features_extractor_class,
+            **kwargs,
         )

@@ -81,8 +81,10 @@ class TrialEvalCallback(BaseCallback):
         self.logger.record("trial/mean_length", summary["length_mean"])
         self.logger.record("trial/crash_rate", summary["crash_rate"])
         if self.verbose:
-            print(f"trial {self.trial.number} eval {self.eval_idx} at {self.num_timesteps} timesteps: "
-                  f"Reward {self.last_mean_reward:.2f}, Length {summary['length_mean']:.1f}")
+            print(
+                f"trial {self.trial.number} eval {self.eval_idx} at {self.num_timesteps} timesteps: "
+                f"Reward {self.last_mean_reward:.2f}, Length {summary['length_mean']:.1f}"
+            )
         self.trial.report(self.last_mean_reward, self.eval_idx)
         if self.trial.should_prune():
             self.is_pruned = True

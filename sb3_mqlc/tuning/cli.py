@@ -27,23 +27,34 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     from sb3_mqlc.experiments.algos import ALGOS
 
     tunable = sorted(set(ALGOS) & set(HYPERPARAMS_SAMPLER))
-    p = subparsers.add_parser("tune", help="Optuna hyperparameter search (local file or shared PostgreSQL study)",
-                              description="An Optuna study of one algorithm on one scenario (rl-zoo3 conventions).",
-                              formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = subparsers.add_parser(
+        "tune",
+        help="Optuna hyperparameter search (local file or shared PostgreSQL study)",
+        description="An Optuna study of one algorithm on one scenario (rl-zoo3 conventions).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     p.add_argument("--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable)
     p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
     p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
-    p.add_argument("--n-trials", type=int, default=10,
-                   help="trials this process runs (0: only write the results of the study)")
-    p.add_argument("--max-total-trials", type=int, default=None,
-                   help="stop once the study holds this many trials from all workers (complete, pruned, running)")
+    p.add_argument(
+        "--n-trials", type=int, default=10, help="trials this process runs (0: only write the results of the study)"
+    )
+    p.add_argument(
+        "--max-total-trials",
+        type=int,
+        default=None,
+        help="stop once the study holds this many trials from all workers (complete, pruned, running)",
+    )
     p.add_argument("--timesteps", type=int, default=2000, help="training budget of a trial, in joint env steps")
     p.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (the pruner's steps)")
     p.add_argument("--n-eval-episodes", type=int, default=5, help="episodes per evaluation (validation seeds)")
     p.add_argument("--n-envs", type=int, default=1)
-    p.add_argument("--storage", default=None,
-                   help="study storage: a .log journal file, a .db SQLite file, or a URL (postgresql://...); "
-                        "default <out>/study.log")
+    p.add_argument(
+        "--storage",
+        default=None,
+        help="study storage: a .log journal file, a .db SQLite file, or a URL (postgresql://...); "
+        "default <out>/study.log",
+    )
     p.add_argument("--study-name", default=None, help="default <algo>-<scenario>")
     p.add_argument("--out", default=None, help="results folder; default runs/tune/<study-name>")
     p.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
@@ -51,8 +62,12 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     p.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE and the median pruner")
     p.add_argument("--n-jobs", type=int, default=1, help="trials run in parallel threads of this process")
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
-    p.add_argument("--seed", type=int, default=0,
-                   help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
     p.add_argument("--verbose", type=int, default=0)
     p.set_defaults(func=cmd_tune)
@@ -71,12 +86,20 @@ def cmd_tune(args: argparse.Namespace) -> None:
     storage = args.storage or str(out / "study.log")
     config = json.loads(args.config) if args.config else None
     objective = st.TuneObjective(
-        algo=args.algo, scenario=args.scenario, timesteps=args.timesteps, config=config, n_envs=args.n_envs,
-        n_evaluations=args.n_evaluations, n_eval_episodes=args.n_eval_episodes, seed=args.seed,
-        hyperparams=load_hyperparams(args.hyperparams), verbose=args.verbose,
+        algo=args.algo,
+        scenario=args.scenario,
+        timesteps=args.timesteps,
+        config=config,
+        n_envs=args.n_envs,
+        n_evaluations=args.n_evaluations,
+        n_eval_episodes=args.n_eval_episodes,
+        seed=args.seed,
+        hyperparams=load_hyperparams(args.hyperparams),
+        verbose=args.verbose,
     )
     study = st.create_study(
-        storage, study_name,
+        storage,
+        study_name,
         sampler=st.create_sampler(args.sampler, seed=args.seed, n_startup_trials=args.n_startup_trials),
         pruner=st.create_pruner(args.pruner, n_evaluations=args.n_evaluations, n_startup_trials=args.n_startup_trials),
     )
@@ -88,9 +111,18 @@ def cmd_tune(args: argparse.Namespace) -> None:
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
     try:
-        ran = [] if args.n_trials == 0 else st.optimize(
-            study, objective, n_trials=args.n_trials, max_total_trials=args.max_total_trials, n_jobs=args.n_jobs,
-            claim_lock=lock)
+        ran = (
+            []
+            if args.n_trials == 0
+            else st.optimize(
+                study,
+                objective,
+                n_trials=args.n_trials,
+                max_total_trials=args.max_total_trials,
+                n_jobs=args.n_jobs,
+                claim_lock=lock,
+            )
+        )
     finally:
         lock.close()
     elapsed = time.time() - start
@@ -98,16 +130,21 @@ def cmd_tune(args: argparse.Namespace) -> None:
     summary.update(storage=st.safe_storage_name(storage), ran_here=len(ran), wall_time_s=round(elapsed, 1))
     st.write_trials_csv(study, out / "trials.csv")
     if summary["complete"]:
-        summary["best_hyperparams_file"] = str(st.write_best_hyperparams(study, out / "best_hyperparams.yml",
-                                                                         args.algo))
+        summary["best_hyperparams_file"] = str(
+            st.write_best_hyperparams(study, out / "best_hyperparams.yml", args.algo)
+        )
     if not args.no_plots and summary["complete"]:
         summary["plots"] = st.save_plots(study, out)
     st.write_report(summary, out / "report.json")
-    print(f"ran {len(ran)} trials in {elapsed:.0f} s; the study holds {summary['n_trials']} "
-          f"({summary['complete']} complete, {summary['pruned']} pruned, {summary['fail']} failed)")
+    print(
+        f"ran {len(ran)} trials in {elapsed:.0f} s; the study holds {summary['n_trials']} "
+        f"({summary['complete']} complete, {summary['pruned']} pruned, {summary['fail']} failed)"
+    )
     if summary["complete"]:
-        print(f"best: trial {summary['best_trial']}, mean Reward {summary['best_value']:.3f} -> "
-              f"{summary['best_hyperparams_file']}")
+        print(
+            f"best: trial {summary['best_trial']}, mean Reward {summary['best_value']:.3f} -> "
+            f"{summary['best_hyperparams_file']}"
+        )
     else:
         print("no complete trial yet: no best_hyperparams.yml written")
     print(f"results in {out}")

@@ -39,8 +39,18 @@ def convert_mqlc_params(params: dict[str, Any]) -> dict[str, Any]:
     """MQLC keyword arguments from the raw values :func:`sample_mqlc_params` suggests."""
     out: dict[str, Any] = {}
     _gamma_batch(params, out)
-    for key in ("learning_rate", "global_learning_rate", "reg_coef", "urgency_threshold", "speed_variance_weight",
-                "top_n", "buffer_size", "target_update_interval", "exploration", "exploration_fraction"):
+    for key in (
+        "learning_rate",
+        "global_learning_rate",
+        "reg_coef",
+        "urgency_threshold",
+        "speed_variance_weight",
+        "top_n",
+        "buffer_size",
+        "target_update_interval",
+        "exploration",
+        "exploration_fraction",
+    ):
         if key in params:  # QCOMBO has no arbitration knobs
             out[key] = params[key]
     if params["exploration"] == "epsilon":
@@ -76,8 +86,7 @@ def sample_mqlc_params(
     if params["exploration"] == "epsilon":
         params["exploration_final_eps"] = trial.suggest_float("exploration_final_eps", 0.0, 0.2)
     else:
-        params["boltzmann_final_temperature"] = trial.suggest_float("boltzmann_final_temperature", 1e-3, 0.5,
-                                                                    log=True)
+        params["boltzmann_final_temperature"] = trial.suggest_float("boltzmann_final_temperature", 1e-3, 0.5, log=True)
     hyperparams = convert_mqlc_params(params)
     trial.set_user_attr("gamma", hyperparams["gamma"])
     trial.set_user_attr("batch_size", hyperparams["batch_size"])
@@ -88,8 +97,14 @@ def convert_dqn_params(params: dict[str, Any]) -> dict[str, Any]:
     """DQN keyword arguments from the raw values :func:`sample_dqn_params` suggests."""
     out: dict[str, Any] = {}
     _gamma_batch(params, out)
-    for key in ("learning_rate", "train_freq", "buffer_size", "exploration_fraction", "exploration_final_eps",
-                "target_update_interval"):
+    for key in (
+        "learning_rate",
+        "train_freq",
+        "buffer_size",
+        "exploration_fraction",
+        "exploration_final_eps",
+        "target_update_interval",
+    ):
         out[key] = params[key]
     out["gradient_steps"] = max(params["train_freq"] // params["subsample_steps"], 1)
     out["policy_kwargs"] = {"net_arch": list(NET_ARCHS[params["net_arch"]])}
@@ -133,8 +148,10 @@ HYPERPARAMS_SAMPLER: dict[str, Sampler] = {
     "dqn": sample_dqn_params,
     "double-dqn": sample_dqn_params,
     # MQLC's ablations and predictor variants share MQLC's space; without global decision, QCOMBO's
-    **{name: sample_mqlc_params for name in ("mqlc-no-intention", "mqlc-no-graph", "mqlc-no-priority",
-                                             "mqlc-lstm", "mqlc-cv")},
+    **{
+        name: sample_mqlc_params
+        for name in ("mqlc-no-intention", "mqlc-no-graph", "mqlc-no-priority", "mqlc-lstm", "mqlc-cv")
+    },
     "mqlc-no-global": sample_qcombo_params,
 }
 """Samplers by algorithm name (the names of :data:`sb3_mqlc.experiments.algos.ALGOS`)."""
@@ -144,7 +161,9 @@ HYPERPARAMS_CONVERTER: dict[str, Callable[[dict[str, Any]], dict[str, Any]]] = {
     "qcombo": convert_mqlc_params,
     "dqn": convert_dqn_params,
     "double-dqn": convert_dqn_params,
-    **{name: convert_mqlc_params for name in ("mqlc-no-intention", "mqlc-no-graph", "mqlc-no-priority",
-                                              "mqlc-lstm", "mqlc-cv", "mqlc-no-global")},
+    **{
+        name: convert_mqlc_params
+        for name in ("mqlc-no-intention", "mqlc-no-graph", "mqlc-no-priority", "mqlc-lstm", "mqlc-cv", "mqlc-no-global")
+    },
 }
 """Raw trial ``params`` -> keyword arguments, by algorithm name."""

@@ -110,7 +110,7 @@ class ClaimLock:
 
             self._engine = sqlalchemy.create_engine(storage, poolclass=sqlalchemy.pool.NullPool)
         elif storage.startswith("sqlite:///"):
-            self._lock_path = Path(storage[len("sqlite:///"):] + ".claim.lock")
+            self._lock_path = Path(storage[len("sqlite:///") :] + ".claim.lock")
         elif not is_url(storage):
             self._lock_path = Path(storage + ".claim.lock")
 
@@ -261,8 +261,11 @@ class TuneObjective:
             n_agents = int(venv.action_space.nvec.size)
             total = spec.timesteps(self.timesteps, n_agents)
             callback = TrialEvalCallback(
-                eval_env, trial, eval_seeds(self.n_eval_episodes, offset=VALIDATION_SEED_OFFSET),
-                eval_every=max(total // self.n_evaluations, 1), verbose=self.verbose,
+                eval_env,
+                trial,
+                eval_seeds(self.n_eval_episodes, offset=VALIDATION_SEED_OFFSET),
+                eval_every=max(total // self.n_evaluations, 1),
+                verbose=self.verbose,
             )
             try:
                 model = spec.build(venv, seed, copy.deepcopy(hyperparams))
@@ -404,8 +407,16 @@ def write_trials_csv(study: optuna.Study, path: str | os.PathLike) -> Path:
         for t in trials:
             duration = t.duration.total_seconds() if t.duration is not None else ""
             note = t.user_attrs.get("error") or t.user_attrs.get("pruned_reason") or ""
-            writer.writerow([t.number, t.state.name, "" if t.value is None else t.value, duration,
-                             *[t.params.get(n, "") for n in names], note])
+            writer.writerow(
+                [
+                    t.number,
+                    t.state.name,
+                    "" if t.value is None else t.value,
+                    duration,
+                    *[t.params.get(n, "") for n in names],
+                    note,
+                ]
+            )
     return path
 
 
@@ -458,8 +469,9 @@ def study_summary(study: optuna.Study) -> dict[str, Any]:
     summary: dict[str, Any] = {"study_name": study.study_name, "n_trials": len(trials), **counts}
     if counts["complete"]:
         best = study.best_trial
-        summary.update(best_trial=best.number, best_value=best.value,
-                       best_hyperparams=best.user_attrs.get("hyperparams", {}))
+        summary.update(
+            best_trial=best.number, best_value=best.value, best_hyperparams=best.user_attrs.get("hyperparams", {})
+        )
     return summary
 
 

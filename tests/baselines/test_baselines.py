@@ -93,8 +93,15 @@ def test_joint_action_vec_env_decodes_the_joint_index():
 
 
 def test_ddpg_adapter_maps_vectors_to_their_argmax():
-    vectors = np.array([[0.9, -1, 0, 0, 0], [0, 0.2, 0.1, 0, 0], [-1, -1, 0.5, -1, -1],
-                        [0, 0, 0, 1, 0], [-0.5, -0.5, -0.5, -0.5, -0.1]])
+    vectors = np.array(
+        [
+            [0.9, -1, 0, 0, 0],
+            [0, 0.2, 0.1, 0, 0],
+            [-1, -1, 0.5, -1, -1],
+            [0, 0, 0, 1, 0],
+            [-0.5, -0.5, -0.5, -0.5, -0.1],
+        ]
+    )
     assert vector_to_action(vectors).tolist() == [0, 1, 2, 3, 4]
 
     class Recorder(AgentVecEnv):
@@ -124,8 +131,20 @@ def test_double_dqn_is_a_dqn_subclass_on_agent_slots():
 
 
 def test_registry_has_every_table_row():
-    for name in ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc", "mqlc-no-intention",
-                 "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority"):
+    for name in (
+        "random",
+        "ddpg",
+        "ddpg-mbe",
+        "dqn",
+        "double-dqn",
+        "d3qn",
+        "qcombo",
+        "mqlc",
+        "mqlc-no-intention",
+        "mqlc-no-graph",
+        "mqlc-no-global",
+        "mqlc-no-priority",
+    ):
         assert name in ALGOS
     with pytest.raises(ValueError, match="unknown algorithm"):
         get_algo("nope")

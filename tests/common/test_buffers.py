@@ -11,8 +11,10 @@ ACT = spaces.MultiDiscrete([5, 5])
 def test_stores_agent_rewards_and_serves_both_views():
     buf = JointReplayBuffer(10, OBS, ACT, device="cpu", n_envs=2)
     obs = np.zeros((2, 2, 5, 5), dtype=np.float32)
-    infos = [{"agent_rewards": np.array([0.1, 0.2])}, {"agent_rewards": np.array([0.5, -1.0]),
-                                                      "TimeLimit.truncated": True}]
+    infos = [
+        {"agent_rewards": np.array([0.1, 0.2])},
+        {"agent_rewards": np.array([0.5, -1.0]), "TimeLimit.truncated": True},
+    ]
     buf.add(obs, obs + 1, np.array([[1, 2], [3, 4]]), np.array([0.3, -0.5]), np.array([False, True]), infos)
     np.random.seed(0)  # noqa: NPY002  (SB3 buffers sample with the global RNG)
     sample = buf.sample(64)

@@ -9,15 +9,42 @@ from sb3_mqlc.envs import DRIVER_TYPES, MultiAgentHighwayEnv
 from sb3_mqlc.envs.behaviors import AggressiveVehicle, ConservativeVehicle, VeryAggressiveVehicle, driver_mix
 
 BGAP = {
-    AggressiveVehicle: dict(ACC_MAX=9, COMFORT_ACC_MAX=6, COMFORT_ACC_MIN=-9, DISTANCE_WANTED=0.5,
-                            TIME_WANTED=1.2, DELTA=4, POLITENESS=0, LANE_CHANGE_MIN_ACC_GAIN=0.1,
-                            LANE_CHANGE_MAX_BRAKING_IMPOSED=9, LANE_CHANGE_DELAY=0.5),
-    VeryAggressiveVehicle: dict(ACC_MAX=10, COMFORT_ACC_MAX=6, COMFORT_ACC_MIN=-9, DISTANCE_WANTED=6,
-                                TIME_WANTED=1.2, DELTA=5, POLITENESS=-1, LANE_CHANGE_MIN_ACC_GAIN=0.1,
-                                LANE_CHANGE_MAX_BRAKING_IMPOSED=10, LANE_CHANGE_DELAY=0.5),
-    ConservativeVehicle: dict(ACC_MAX=6, COMFORT_ACC_MAX=3, COMFORT_ACC_MIN=-5, DISTANCE_WANTED=10,
-                              TIME_WANTED=1.5, DELTA=4, POLITENESS=0, LANE_CHANGE_MIN_ACC_GAIN=0.2,
-                              LANE_CHANGE_MAX_BRAKING_IMPOSED=2, LANE_CHANGE_DELAY=1.0),
+    AggressiveVehicle: dict(
+        ACC_MAX=9,
+        COMFORT_ACC_MAX=6,
+        COMFORT_ACC_MIN=-9,
+        DISTANCE_WANTED=0.5,
+        TIME_WANTED=1.2,
+        DELTA=4,
+        POLITENESS=0,
+        LANE_CHANGE_MIN_ACC_GAIN=0.1,
+        LANE_CHANGE_MAX_BRAKING_IMPOSED=9,
+        LANE_CHANGE_DELAY=0.5,
+    ),
+    VeryAggressiveVehicle: dict(
+        ACC_MAX=10,
+        COMFORT_ACC_MAX=6,
+        COMFORT_ACC_MIN=-9,
+        DISTANCE_WANTED=6,
+        TIME_WANTED=1.2,
+        DELTA=5,
+        POLITENESS=-1,
+        LANE_CHANGE_MIN_ACC_GAIN=0.1,
+        LANE_CHANGE_MAX_BRAKING_IMPOSED=10,
+        LANE_CHANGE_DELAY=0.5,
+    ),
+    ConservativeVehicle: dict(
+        ACC_MAX=6,
+        COMFORT_ACC_MAX=3,
+        COMFORT_ACC_MIN=-5,
+        DISTANCE_WANTED=10,
+        TIME_WANTED=1.5,
+        DELTA=4,
+        POLITENESS=0,
+        LANE_CHANGE_MIN_ACC_GAIN=0.2,
+        LANE_CHANGE_MAX_BRAKING_IMPOSED=2,
+        LANE_CHANGE_DELAY=1.0,
+    ),
 }
 
 
@@ -29,8 +56,11 @@ def test_driver_types_carry_bgap_parameters(cls):
 
 
 def test_driver_type_registry():
-    assert DRIVER_TYPES == {"conservative": ConservativeVehicle, "aggressive": AggressiveVehicle,
-                            "very_aggressive": VeryAggressiveVehicle}
+    assert DRIVER_TYPES == {
+        "conservative": ConservativeVehicle,
+        "aggressive": AggressiveVehicle,
+        "very_aggressive": VeryAggressiveVehicle,
+    }
 
 
 def test_aggressive_drivers_keep_their_exponent_and_desire_high_speeds():
@@ -44,8 +74,9 @@ def test_aggressive_drivers_keep_their_exponent_and_desire_high_speeds():
 
 @pytest.mark.parametrize(("count", "ratio", "expected"), [(15, 0.5, 8), (20, 0.25, 5), (8, 0.0, 0), (8, 1.0, 8)])
 def test_ratio_of_aggressive_drivers_is_respected(count, ratio, expected):
-    env = MultiAgentHighwayEnv(scenario="normal",
-                               config={"vehicles_count": count, "aggressive_ratio": ratio, "duration": 2})
+    env = MultiAgentHighwayEnv(
+        scenario="normal", config={"vehicles_count": count, "aggressive_ratio": ratio, "duration": 2}
+    )
     env.reset(seed=4)
     humans = [v for v in env.road.vehicles if v not in env.controlled_vehicles]
     assert len(humans) == count

@@ -49,8 +49,7 @@ def fixed_actions(seed: int, n: int, steps: int) -> np.ndarray:
 
 def run_pair(scenario: str, seed: int, config: dict) -> int:
     """Step reference and fast envs with the same actions; assert equality at every policy step."""
-    envs = [MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode})
-            for mode in ("reference", "fast")]
+    envs = [MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode}) for mode in ("reference", "fast")]
     ref, fast = envs
     assert isinstance(fast.road, FastRoad) and type(ref.road) is Road
     obs_ref, _ = ref.reset(seed=seed)
@@ -118,6 +117,7 @@ def test_fast_variants():
 
 def test_reference_mode_runs_stock_code(monkeypatch):
     """With simulation="reference" none of the fast code paths is entered."""
+
     def boom(*args, **kwargs):
         raise AssertionError("fast code path used in reference mode")
 
@@ -139,8 +139,9 @@ def test_reference_mode_runs_stock_code(monkeypatch):
 
 def random_scene(seed: int, count: int = 30) -> FastRoad:
     rng = np.random.default_rng(seed)
-    road = FastRoad(RoadNetwork.straight_road_network(6, length=500.0, speed_limit=None),
-                    np_random=np.random.RandomState(seed))
+    road = FastRoad(
+        RoadNetwork.straight_road_network(6, length=500.0, speed_limit=None), np_random=np.random.RandomState(seed)
+    )
     for _ in range(count):
         x = float(rng.uniform(-10, 520))
         y = float(rng.choice([rng.uniform(-3, 23), 4.0 * rng.integers(0, 6), 2.0 + 4.0 * rng.integers(0, 5)]))
@@ -176,7 +177,8 @@ def test_collision_filter_never_skips_a_stock_collision(seed):
         if _surely_apart(_swept_box(a, dt), _swept_box(b, dt)):
             skipped += 1
             intersecting, will_intersect, _ = utils.are_polygons_intersecting(
-                a.polygon(), b.polygon(), a.velocity * dt, b.velocity * dt)
+                a.polygon(), b.polygon(), a.velocity * dt, b.velocity * dt
+            )
             assert not intersecting and not will_intersect
     assert skipped > 50
 

@@ -175,8 +175,11 @@ def test_bad_configuration_raises_value_error_naming_the_field(kwargs, field):
 
 
 def test_other_counts_through_config():
-    env = gym.make("MultiAgentHighway-v0", scenario="sparse",
-                   config={"controlled_vehicles": 4, "vehicles_count": 6, "lanes_count": 3, "duration": 2})
+    env = gym.make(
+        "MultiAgentHighway-v0",
+        scenario="sparse",
+        config={"controlled_vehicles": 4, "vehicles_count": 6, "lanes_count": 3, "duration": 2},
+    )
     obs, _ = env.reset(seed=0)
     assert obs.shape == (4, 5, 5)
     assert len(env.unwrapped.road.vehicles) == 10

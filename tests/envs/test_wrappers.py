@@ -58,8 +58,9 @@ def test_agent_vec_env_rejects_non_joint_envs():
 
 def test_sb3_dqn_learns_through_agent_vec_env():
     venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=0, config=dict(TINY)))
-    model = DQN("MlpPolicy", venv, learning_starts=20, buffer_size=500, batch_size=8,
-                policy_kwargs={"net_arch": [16]}, seed=0)
+    model = DQN(
+        "MlpPolicy", venv, learning_starts=20, buffer_size=500, batch_size=8, policy_kwargs={"net_arch": [16]}, seed=0
+    )
     model.learn(total_timesteps=60)
     assert model.num_timesteps >= 60
     actions, _ = model.predict(venv.reset(), deterministic=True)
@@ -68,8 +69,13 @@ def test_sb3_dqn_learns_through_agent_vec_env():
 
 @pytest.mark.parametrize("n_agents", [1, 2, 3, 4, 5])
 def test_joint_action_wrapper_index_round_trip(n_agents):
-    env = JointActionWrapper(gym.make("MultiAgentHighway-v0", scenario="sparse",
-                                      config={"controlled_vehicles": n_agents, "vehicles_count": 1, "duration": 2}))
+    env = JointActionWrapper(
+        gym.make(
+            "MultiAgentHighway-v0",
+            scenario="sparse",
+            config={"controlled_vehicles": n_agents, "vehicles_count": 1, "duration": 2},
+        )
+    )
     assert env.action_space == spaces.Discrete(5**n_agents)
     for index in range(5**n_agents):
         actions = joint_tuple(index, n_agents)
@@ -87,7 +93,7 @@ def test_joint_action_wrapper_spaces_and_step():
     assert env.observation_space.shape == (2 * 5 * 5,)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (50,)
-    obs, reward, *_ , info = env.step(int(joint_index(np.array([3, 1]))))
+    obs, reward, *_, info = env.step(int(joint_index(np.array([3, 1]))))
     assert obs.shape == (50,)
     assert info["action"] == (3, 1)
 

@@ -12,24 +12,67 @@ TINY = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
 
 
 def test_compare_command_writes_the_experiment(tmp_path):
-    main(["compare", "--scenario", "sparse", "--algos", "random", "double-dqn", "--timesteps", "8",
-          "--seeds", "1", "--eval-episodes", "1", "--eval-points", "1", "--curve-episodes", "1",
-          "--config", TINY, "--out", str(tmp_path)])
+    main(
+        [
+            "compare",
+            "--scenario",
+            "sparse",
+            "--algos",
+            "random",
+            "double-dqn",
+            "--timesteps",
+            "8",
+            "--seeds",
+            "1",
+            "--eval-episodes",
+            "1",
+            "--eval-points",
+            "1",
+            "--curve-episodes",
+            "1",
+            "--config",
+            TINY,
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert (tmp_path / "table.md").exists() and (tmp_path / "curves.png").exists()
     assert "Double DQN" in (tmp_path / "table.md").read_text()
 
 
 def test_sweep_labels_rows_by_value(tmp_path):
-    main(["sweep", "--algo", "dqn", "--param", "gamma", "--values", "0.5", "0.9", "--scenario", "sparse",
-          "--timesteps", "6", "--seeds", "1", "--eval-episodes", "1", "--eval-points", "0", "--config", TINY,
-          "--out", str(tmp_path)])
+    main(
+        [
+            "sweep",
+            "--algo",
+            "dqn",
+            "--param",
+            "gamma",
+            "--values",
+            "0.5",
+            "0.9",
+            "--scenario",
+            "sparse",
+            "--timesteps",
+            "6",
+            "--seeds",
+            "1",
+            "--eval-episodes",
+            "1",
+            "--eval-points",
+            "0",
+            "--config",
+            TINY,
+            "--out",
+            str(tmp_path),
+        ]
+    )
     table = (tmp_path / "table.md").read_text()
     assert "| gamma=0.5 |" in table and "| gamma=0.9 |" in table
 
 
 def test_record_draws_frames_and_writes_gif_and_strip(tmp_path):
-    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1,
-                                  config=json.loads(TINY), max_steps=3)
+    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1, config=json.loads(TINY), max_steps=3)
     assert len(frames) == info["length"] + 1 and frames[0].ndim == 3
     assert save_gif(frames, tmp_path / "e.gif").stat().st_size > 0
     assert save_strip(frames, tmp_path / "e.png").stat().st_size > 0
@@ -41,7 +84,20 @@ def test_record_command_random(tmp_path):
 
 
 def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
-    main(["urgency", "--algo", "mqlc-no-intention", "--scenario", "sparse", "--steps", "12", "--config", TINY,
-          "--out", str(tmp_path / "u.png")])
+    main(
+        [
+            "urgency",
+            "--algo",
+            "mqlc-no-intention",
+            "--scenario",
+            "sparse",
+            "--steps",
+            "12",
+            "--config",
+            TINY,
+            "--out",
+            str(tmp_path / "u.png"),
+        ]
+    )
     values = (tmp_path / "u.csv").read_text().split()[1:]
     assert len(values) == 24 and (tmp_path / "u.png").stat().st_size > 1000

@@ -13,8 +13,7 @@ from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
 from sb3_mqlc.experiments.runner import Experiment, RunSpec, comparison, format_ci, mean_ci
 
 TINY_RUNNER = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
-COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1,
-              config=TINY_RUNNER)
+COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY_RUNNER)
 SMALL_DQN = {"learning_starts": 4, "batch_size": 4, "buffer_size": 100}
 
 
@@ -53,8 +52,10 @@ def test_changed_settings_are_not_silently_reused(tmp_path):
 
 
 def test_failed_run_is_reported_and_others_finish(tmp_path):
-    runs = [RunSpec(algo="random", seed=0, **COMMON),
-            RunSpec(algo="dqn", seed=0, hyperparams={"not_a_dqn_kwarg": 1}, **COMMON)]
+    runs = [
+        RunSpec(algo="random", seed=0, **COMMON),
+        RunSpec(algo="dqn", seed=0, hyperparams={"not_a_dqn_kwarg": 1}, **COMMON),
+    ]
     exp = Experiment(runs, tmp_path).run()
     assert len(exp.results) == 1 and len(exp.failures) == 1
     assert "failed" in (tmp_path / "table.md").read_text()

@@ -50,8 +50,10 @@ def test_base_features_unchanged_by_intention():
 
 
 def test_histories_follow_the_observed_rows_and_reset():
-    env = MultiAgentHighwayEnv("sparse", config={"controlled_vehicles": 2, "vehicles_count": 6, "duration": 6,
-                                                 "intention": "constant_velocity"})
+    env = MultiAgentHighwayEnv(
+        "sparse",
+        config={"controlled_vehicles": 2, "vehicles_count": 6, "duration": 6, "intention": "constant_velocity"},
+    )
     obs, _ = env.reset(seed=0)
     first = env.observation_type.intention
     assert all(h.step == 0 for h in first.histories.agents)

@@ -24,10 +24,13 @@ def perturbed(predictor):
     return predictor
 
 
-@pytest.mark.parametrize("predictor", [
-    GCNGRUPredictor(vehicles=4, history_length=2, hidden=8, readout="mean", radius=0.5),
-    LSTMPredictor(vehicles=3, history_length=3, hidden=8),
-])
+@pytest.mark.parametrize(
+    "predictor",
+    [
+        GCNGRUPredictor(vehicles=4, history_length=2, hidden=8, readout="mean", radius=0.5),
+        LSTMPredictor(vehicles=3, history_length=3, hidden=8),
+    ],
+)
 def test_round_trip(tmp_path, predictor):
     torch.manual_seed(0)
     perturbed(predictor)
@@ -67,8 +70,9 @@ def test_wrong_content(tmp_path):
     torch.save({"weights": torch.zeros(3)}, other)
     with pytest.raises(ValueError, match="format"):
         read_weights(other)
-    payload = torch.load(save_predictor(LSTMPredictor(vehicles=2, history_length=2, hidden=4),
-                                        tmp_path / "x.pt"), weights_only=True)
+    payload = torch.load(
+        save_predictor(LSTMPredictor(vehicles=2, history_length=2, hidden=4), tmp_path / "x.pt"), weights_only=True
+    )
     payload["state_dict"]["fc.weight"] = torch.zeros(1, 1)
     torch.save(payload, tmp_path / "mismatch.pt")
     with pytest.raises(ValueError, match="do not fit"):

@@ -14,8 +14,9 @@ TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 6}
 """2 AVs + 3 human drivers for 6 s."""
 
 SMALL_NETS = {
-    "MultiAgentHighway": dict(features_extractor_class=MQLCExtractor,
-                              features_extractor_kwargs=dict(gcn_dim=16, ori_arch=(16, 16))),
+    "MultiAgentHighway": dict(
+        features_extractor_class=MQLCExtractor, features_extractor_kwargs=dict(gcn_dim=16, ori_arch=(16, 16))
+    ),
     "MlpPolicy": dict(features_extractor_class=HOriExtractor, features_extractor_kwargs=dict(net_arch=(16, 16))),
 }
 """policy_kwargs shrinking each policy's networks for speed."""

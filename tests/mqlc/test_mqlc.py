@@ -30,8 +30,12 @@ def fixed_batch(n_agents: int = 2) -> JointReplayBufferSamples:
     next_obs[..., 0] = 1.0
     agent_rewards = th.tensor([[0.5, 0.7], [0.2, -1.0]])
     return JointReplayBufferSamples(
-        observations=obs, actions=th.tensor([[1, 2], [4, 0]]), next_observations=next_obs,
-        dones=th.tensor([[0.0], [1.0]]), rewards=agent_rewards.sum(1, keepdim=True), agent_rewards=agent_rewards,
+        observations=obs,
+        actions=th.tensor([[1, 2], [4, 0]]),
+        next_observations=next_obs,
+        dones=th.tensor([[0.0], [1.0]]),
+        rewards=agent_rewards.sum(1, keepdim=True),
+        agent_rewards=agent_rewards,
     )
 
 
@@ -107,8 +111,15 @@ def test_learn_each_mode_and_policy(tiny_env, policy, arbitration):
     model = MQLC(policy, tiny_env, arbitration=arbitration, target_update_interval=10, seed=0, **small(policy))
     model.learn(60)
     logged = model.logger.name_to_value
-    for key in ("train/loss_ind", "train/loss_glo", "train/loss_reg", "train/n_updates",
-                "rollout/urgency_mean", "rollout/high_priority_fraction", "rollout/exploration_rate"):
+    for key in (
+        "train/loss_ind",
+        "train/loss_glo",
+        "train/loss_reg",
+        "train/n_updates",
+        "rollout/urgency_mean",
+        "rollout/high_priority_fraction",
+        "rollout/exploration_rate",
+    ):
         assert key in logged, key
     assert np.isfinite(logged["train/loss"]) and model._n_updates > 0
     obs, _ = tiny_env.reset(seed=1)
@@ -118,8 +129,12 @@ def test_learn_each_mode_and_policy(tiny_env, policy, arbitration):
 
 def test_boltzmann_exploration_and_schedules(tiny_env):
     model = MQLC(
-        "MlpPolicy", tiny_env, exploration="boltzmann", learning_rate=lambda p: 1e-3 * p,
-        global_learning_rate=lambda p: 1e-2 * p, **small("MlpPolicy"),
+        "MlpPolicy",
+        tiny_env,
+        exploration="boltzmann",
+        learning_rate=lambda p: 1e-3 * p,
+        global_learning_rate=lambda p: 1e-2 * p,
+        **small("MlpPolicy"),
     )
     model.learn(50)
     assert model.policy.temperature is not None and model.policy.exploration_rate == 0.0
@@ -151,8 +166,13 @@ def test_env_id_string():
 
 def test_subproc_vec_env_two_envs():
     # "module:id" makes gymnasium import sb3_mqlc (which registers the id) in the worker processes
-    venv = make_vec_env("sb3_mqlc:MultiAgentHighway-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
-                        env_kwargs=dict(scenario="sparse", config=TINY))
+    venv = make_vec_env(
+        "sb3_mqlc:MultiAgentHighway-v0",
+        n_envs=2,
+        seed=0,
+        vec_env_cls=SubprocVecEnv,
+        env_kwargs=dict(scenario="sparse", config=TINY),
+    )
     try:
         model = MQLC("MlpPolicy", venv, **small("MlpPolicy"))
         model.learn(60)

@@ -6,7 +6,9 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_mqlc.common.joint_actions import joint_index
-from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, arbitrate, check_joint_spaces
+from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.mqlc.arbitration import arbitrate
+from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy
 from tests.mqlc.conftest import joint_box
 
 # agent 0: argmax 1, top-2 {1, 4}; agent 1: top-2 {0, 1}; agent 2: top-2 {2, 3}
@@ -95,8 +97,11 @@ def test_policy_predict_uses_the_arbiter():
         tensor = th.as_tensor(obs)
         with th.no_grad():
             expected = arbitrate(
-                policy.individual_q_values(tensor), policy.urgency(tensor), policy.global_q(tensor),
-                top_n=2, urgency_threshold=1.0,
+                policy.individual_q_values(tensor),
+                policy.urgency(tensor),
+                policy.global_q(tensor),
+                top_n=2,
+                urgency_threshold=1.0,
             ).actions
         assert actions.shape == (3, 2) and np.array_equal(actions, expected.numpy())
         assert policy.individual_q is not policy.individual_q_target

@@ -29,8 +29,9 @@ def postgres_url() -> str:
     url = os.environ.get("SB3_MQLC_TEST_POSTGRES_URL")
     if url:
         return url
-    proc = subprocess.run(["bash", str(ROOT / "scripts" / "start_postgres.sh")], capture_output=True, text=True,
-                          timeout=600)
+    proc = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "start_postgres.sh")], capture_output=True, text=True, timeout=600
+    )
     if proc.returncode != 0 or not proc.stdout.strip():
         pytest.skip(f"no PostgreSQL server: scripts/start_postgres.sh said: {proc.stderr.strip()[-500:]}")
     return proc.stdout.strip().splitlines()[-1]
@@ -62,10 +63,33 @@ def test_two_workers_share_one_postgres_study(tmp_path, fresh_database):
     workers = []
     for worker in (1, 2):
         # each worker may run K - 1 trials, so both have to take part to reach K
-        cmd = [sys.executable, "-m", "sb3_mqlc.cli", "tune", "--algo", "dqn", *TINY_TUNE_ARGS,
-               "--storage", postgres_url, "--study-name", name, "--n-trials", str(K - 1),
-               "--max-total-trials", str(K), "--seed", str(worker), "--sampler", "random", "--pruner", "none",
-               "--hyperparams", str(tmp_path / "fixed.yml"), "--out", str(tmp_path / f"worker{worker}")]
+        cmd = [
+            sys.executable,
+            "-m",
+            "sb3_mqlc.cli",
+            "tune",
+            "--algo",
+            "dqn",
+            *TINY_TUNE_ARGS,
+            "--storage",
+            postgres_url,
+            "--study-name",
+            name,
+            "--n-trials",
+            str(K - 1),
+            "--max-total-trials",
+            str(K),
+            "--seed",
+            str(worker),
+            "--sampler",
+            "random",
+            "--pruner",
+            "none",
+            "--hyperparams",
+            str(tmp_path / "fixed.yml"),
+            "--out",
+            str(tmp_path / f"worker{worker}"),
+        ]
         log = open(tmp_path / f"worker{worker}.log", "w")
         workers.append((subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT), log))
     ran = []

@@ -41,9 +41,20 @@ def test_samples_are_plain_yaml_and_convertible(algo):
 
 def test_mqlc_space_covers_the_brief():
     keys = set().union(*(hp for hp, _ in _sampled("mqlc", 12)))
-    assert {"learning_rate", "global_learning_rate", "reg_coef", "urgency_threshold", "speed_variance_weight",
-            "gamma", "top_n", "batch_size", "buffer_size", "target_update_interval", "exploration",
-            "exploration_fraction"} <= keys
+    assert {
+        "learning_rate",
+        "global_learning_rate",
+        "reg_coef",
+        "urgency_threshold",
+        "speed_variance_weight",
+        "gamma",
+        "top_n",
+        "batch_size",
+        "buffer_size",
+        "target_update_interval",
+        "exploration",
+        "exploration_fraction",
+    } <= keys
     assert {"exploration_final_eps", "boltzmann_final_temperature"} & keys
     qcombo_keys = set().union(*(hp for hp, _ in _sampled("qcombo", 4)))
     assert not {"urgency_threshold", "speed_variance_weight", "top_n"} & qcombo_keys

@@ -20,16 +20,30 @@ FIXED = "learning_starts: 8\n"
 
 def _tune(tmp_path, *extra: str) -> None:
     (tmp_path / "fixed.yml").write_text(FIXED)
-    main(["tune", "--algo", "dqn", *TINY_TUNE_ARGS, "--out", str(tmp_path / "out"), "--study-name", "s",
-          "--hyperparams", str(tmp_path / "fixed.yml"), *extra])
+    main(
+        [
+            "tune",
+            "--algo",
+            "dqn",
+            *TINY_TUNE_ARGS,
+            "--out",
+            str(tmp_path / "out"),
+            "--study-name",
+            "s",
+            "--hyperparams",
+            str(tmp_path / "fixed.yml"),
+            *extra,
+        ]
+    )
 
 
 def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
     _tune(tmp_path, "--n-trials", "2", "--seed", "3")
     out = tmp_path / "out"
     storage = str(out / "study.log")
-    study = optuna.load_study(study_name="s", storage=optuna.storages.JournalStorage(
-        optuna.storages.journal.JournalFileBackend(storage)))
+    study = optuna.load_study(
+        study_name="s", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    )
     first = [(t.number, t.state, t.params) for t in study.trials]
     assert [n for n, _, _ in first] == [0, 1]
     assert all(state == TrialState.COMPLETE for _, state, _ in first)
@@ -39,8 +53,9 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
 
     # resuming (same storage, same name, load_if_exists) adds trials and keeps the old ones
     _tune(tmp_path, "--n-trials", "1", "--seed", "3")
-    study = optuna.load_study(study_name="s", storage=optuna.storages.JournalStorage(
-        optuna.storages.journal.JournalFileBackend(storage)))
+    study = optuna.load_study(
+        study_name="s", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    )
     assert len(study.trials) == 3
     assert [(t.number, t.state, t.params) for t in study.trials[:2]] == first
     assert "the study holds 3" in capsys.readouterr().out
@@ -50,8 +65,23 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
     # the best parameters round-trip into `sb3-mqlc train --hyperparams`
     best = yaml.safe_load((out / "best_hyperparams.yml").read_text())
     assert best == study.best_trial.user_attrs["hyperparams"] and best["learning_starts"] == 8
-    main(["train", "--algo", "dqn", "--scenario", "sparse", "--config", TINY_JSON, "--joint-steps", "10",
-          "--out", str(tmp_path / "trained"), "--hyperparams", str(out / "best_hyperparams.yml")])
+    main(
+        [
+            "train",
+            "--algo",
+            "dqn",
+            "--scenario",
+            "sparse",
+            "--config",
+            TINY_JSON,
+            "--joint-steps",
+            "10",
+            "--out",
+            str(tmp_path / "trained"),
+            "--hyperparams",
+            str(out / "best_hyperparams.yml"),
+        ]
+    )
     from stable_baselines3 import DQN
 
     model = DQN.load(tmp_path / "trained" / "model.zip")
@@ -62,8 +92,24 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
 
 def test_plots_are_saved(tmp_path):
     args = [a for a in TINY_TUNE_ARGS if a != "--no-plots"]
-    main(["tune", "--algo", "dqn", *args, "--n-trials", "2", "--out", str(tmp_path), "--sampler", "random",
-          "--pruner", "none", "--hyperparams", _fixed(tmp_path)])
+    main(
+        [
+            "tune",
+            "--algo",
+            "dqn",
+            *args,
+            "--n-trials",
+            "2",
+            "--out",
+            str(tmp_path),
+            "--sampler",
+            "random",
+            "--pruner",
+            "none",
+            "--hyperparams",
+            _fixed(tmp_path),
+        ]
+    )
     assert (tmp_path / "optimization_history.png").stat().st_size > 1000
     assert (tmp_path / "param_importances.png").stat().st_size > 1000
 
@@ -74,8 +120,16 @@ def _fixed(tmp_path) -> str:
 
 
 def _objective(sampler) -> TuneObjective:
-    return TuneObjective(algo="dqn", scenario="sparse", timesteps=12, config=dict(TINY), n_evaluations=2,
-                         n_eval_episodes=1, hyperparams={"learning_starts": 4}, sampler=sampler)
+    return TuneObjective(
+        algo="dqn",
+        scenario="sparse",
+        timesteps=12,
+        config=dict(TINY),
+        n_evaluations=2,
+        n_eval_episodes=1,
+        hyperparams={"learning_starts": 4},
+        sampler=sampler,
+    )
 
 
 def test_failing_and_diverging_trials_are_recorded_and_the_study_goes_on(tmp_path):

@@ -38,9 +38,26 @@ def test_register_with_rl_zoo3():
 
 def _zoo(tmp_path, *args: str) -> str:
     (tmp_path / "mqlc.yml").write_text(TINY_CONF)
-    cmd = [sys.executable, str(ROOT / "tuning" / "zoo_train.py"), "--algo", "mqlc", "--env", "MultiAgentHighway-v0",
-           "--gym-packages", "sb3_mqlc", "--conf-file", str(tmp_path / "mqlc.yml"), "--log-folder",
-           str(tmp_path / "logs"), "--eval-freq", "-1", "--seed", "1", *ENV_KWARGS, *args]
+    cmd = [
+        sys.executable,
+        str(ROOT / "tuning" / "zoo_train.py"),
+        "--algo",
+        "mqlc",
+        "--env",
+        "MultiAgentHighway-v0",
+        "--gym-packages",
+        "sb3_mqlc",
+        "--conf-file",
+        str(tmp_path / "mqlc.yml"),
+        "--log-folder",
+        str(tmp_path / "logs"),
+        "--eval-freq",
+        "-1",
+        "--seed",
+        "1",
+        *ENV_KWARGS,
+        *args,
+    ]
     proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
     return proc.stdout + proc.stderr
@@ -54,7 +71,23 @@ def test_rl_zoo3_trains_mqlc(tmp_path):
 
 def test_rl_zoo3_optimizes_mqlc_with_our_sampler(tmp_path):
     pytest.importorskip("rl_zoo3")
-    out = _zoo(tmp_path, "-optimize", "--n-trials", "1", "--n-evaluations", "1", "--eval-episodes", "1",
-               "--sampler", "random", "--pruner", "none", "--no-optim-plots",
-               "--storage", str(tmp_path / "zoo.log"), "--study-name", "zoo")
+    out = _zoo(
+        tmp_path,
+        "-optimize",
+        "--n-trials",
+        "1",
+        "--n-evaluations",
+        "1",
+        "--eval-episodes",
+        "1",
+        "--sampler",
+        "random",
+        "--pruner",
+        "none",
+        "--no-optim-plots",
+        "--storage",
+        str(tmp_path / "zoo.log"),
+        "--study-name",
+        "zoo",
+    )
     assert "Trial 0 finished with value" in out and "reg_coef" in out and "urgency_threshold" in out
