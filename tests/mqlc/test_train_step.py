@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.utils import set_random_seed
 
 from sb3_mqlc import MQLC
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
@@ -59,6 +61,29 @@ def step_values(policy: str) -> dict[str, float]:
             assert param.grad is not None, f"no gradient for {prefix}.{name}"
             values[f"{prefix}.{name}.sum"] = float(param.grad.double().sum())
             values[f"{prefix}.{name}.norm"] = float(param.grad.double().norm())
+    return values
+
+
+def train_values(policy: str) -> dict[str, float]:
+    """Per parameter, the sum and the norm after ``MQLC.train`` (2 gradient steps: losses, backward,
+    clipping, both Adam steps) on a replay buffer holding the fixed batch, sampled with seed 0."""
+    model, batch = frozen_case(policy)
+    model.set_logger(configure(None, [""]))
+    for b in range(BATCH):
+        model.replay_buffer.add(
+            batch.observations[b].numpy()[None],
+            batch.next_observations[b].numpy()[None],
+            batch.actions[b].numpy()[None],
+            batch.rewards[b].numpy(),
+            batch.dones[b].numpy(),
+            [{"agent_rewards": batch.agent_rewards[b].numpy()}],
+        )
+    set_random_seed(0)
+    model.train(gradient_steps=2, batch_size=BATCH)
+    values = {}
+    for name, param in model.policy.named_parameters():
+        values[f"{name}.sum"] = float(param.detach().double().sum())
+        values[f"{name}.norm"] = float(param.detach().double().norm())
     return values
 
 
@@ -163,4 +188,180 @@ def test_losses_and_gradients_equal_the_frozen_values(policy):
     values = step_values(policy)
     assert set(values) == set(FROZEN[policy])
     for key, expected in FROZEN[policy].items():
+        assert values[key] == pytest.approx(expected, rel=1e-4, abs=1e-6), key
+
+
+FROZEN_TRAIN: dict[str, dict[str, float]] = {
+    "MultiAgentHighway": {
+        "individual_q.features_extractor.h_sur.gcn1.linear.weight.sum": 2.6669876992236823,
+        "individual_q.features_extractor.h_sur.gcn1.linear.weight.norm": 9.366308883755023,
+        "individual_q.features_extractor.h_sur.gcn1.linear.bias.sum": -0.4182988208485767,
+        "individual_q.features_extractor.h_sur.gcn1.linear.bias.norm": 0.5885642114995348,
+        "individual_q.features_extractor.h_sur.gcn2.linear.weight.sum": -4.488559048484603,
+        "individual_q.features_extractor.h_sur.gcn2.linear.weight.norm": 9.236711849515137,
+        "individual_q.features_extractor.h_sur.gcn2.linear.bias.sum": -0.20047702419105917,
+        "individual_q.features_extractor.h_sur.gcn2.linear.bias.norm": 0.5641274246034341,
+        "individual_q.features_extractor.h_sur.fc.weight.sum": -4.133530707156751,
+        "individual_q.features_extractor.h_sur.fc.weight.norm": 9.24481175855792,
+        "individual_q.features_extractor.h_sur.fc.bias.sum": -0.12362874287646264,
+        "individual_q.features_extractor.h_sur.fc.bias.norm": 0.5882638578545343,
+        "individual_q.features_extractor.h_env.fc.weight.sum": -4.354820286855102,
+        "individual_q.features_extractor.h_env.fc.weight.norm": 1.6818104935247302,
+        "individual_q.features_extractor.h_env.fc.bias.sum": -0.20696679316461086,
+        "individual_q.features_extractor.h_env.fc.bias.norm": 0.5239816901437749,
+        "individual_q.features_extractor.h_ori.mlp.1.weight.sum": -5.727744785966934,
+        "individual_q.features_extractor.h_ori.mlp.1.weight.norm": 9.194216974398147,
+        "individual_q.features_extractor.h_ori.mlp.1.bias.sum": 0.8141617851215415,
+        "individual_q.features_extractor.h_ori.mlp.1.bias.norm": 0.5858184430120787,
+        "individual_q.features_extractor.h_ori.mlp.3.weight.sum": -4.649819447855407,
+        "individual_q.features_extractor.h_ori.mlp.3.weight.norm": 9.218006523703469,
+        "individual_q.features_extractor.h_ori.mlp.3.bias.sum": 0.3438670052564703,
+        "individual_q.features_extractor.h_ori.mlp.3.bias.norm": 0.5881375824799655,
+        "individual_q.q_net.1.weight.sum": 1.622479781639413,
+        "individual_q.q_net.1.weight.norm": 1.2903179134012608,
+        "individual_q.q_net.1.bias.sum": -0.15995421633124352,
+        "individual_q.q_net.1.bias.norm": 0.5342577409776484,
+        "individual_q_target.features_extractor.h_sur.gcn1.linear.weight.sum": -2.5761991922263405,
+        "individual_q_target.features_extractor.h_sur.gcn1.linear.weight.norm": 9.13024276884597,
+        "individual_q_target.features_extractor.h_sur.gcn1.linear.bias.sum": -0.005212739109992981,
+        "individual_q_target.features_extractor.h_sur.gcn1.linear.bias.norm": 0.5825069500026734,
+        "individual_q_target.features_extractor.h_sur.gcn2.linear.weight.sum": -3.2433375269174576,
+        "individual_q_target.features_extractor.h_sur.gcn2.linear.weight.norm": 9.209323615848298,
+        "individual_q_target.features_extractor.h_sur.gcn2.linear.bias.sum": 0.3858327195048332,
+        "individual_q_target.features_extractor.h_sur.gcn2.linear.bias.norm": 0.5971379074351383,
+        "individual_q_target.features_extractor.h_sur.fc.weight.sum": 5.189843982458115,
+        "individual_q_target.features_extractor.h_sur.fc.weight.norm": 9.261922816838567,
+        "individual_q_target.features_extractor.h_sur.fc.bias.sum": 0.19293439388275146,
+        "individual_q_target.features_extractor.h_sur.fc.bias.norm": 0.6091507217001026,
+        "individual_q_target.features_extractor.h_env.fc.weight.sum": -0.3167503699660301,
+        "individual_q_target.features_extractor.h_env.fc.weight.norm": 1.6879432428182237,
+        "individual_q_target.features_extractor.h_env.fc.bias.sum": -0.11887672170996666,
+        "individual_q_target.features_extractor.h_env.fc.bias.norm": 0.5263665594413299,
+        "individual_q_target.features_extractor.h_ori.mlp.1.weight.sum": -8.5444420378426,
+        "individual_q_target.features_extractor.h_ori.mlp.1.weight.norm": 9.210414273784137,
+        "individual_q_target.features_extractor.h_ori.mlp.1.bias.sum": -0.7716372460126877,
+        "individual_q_target.features_extractor.h_ori.mlp.1.bias.norm": 0.55480225124656,
+        "individual_q_target.features_extractor.h_ori.mlp.3.weight.sum": -20.1111920773983,
+        "individual_q_target.features_extractor.h_ori.mlp.3.weight.norm": 9.201971915085664,
+        "individual_q_target.features_extractor.h_ori.mlp.3.bias.sum": 0.5436009466648102,
+        "individual_q_target.features_extractor.h_ori.mlp.3.bias.norm": 0.5880938547407054,
+        "individual_q_target.q_net.1.weight.sum": -2.5854941312936717,
+        "individual_q_target.q_net.1.weight.norm": 1.2965607650713393,
+        "individual_q_target.q_net.1.bias.sum": -0.6833855211734772,
+        "individual_q_target.q_net.1.bias.norm": 0.5994175653135937,
+        "global_q.features_extractor.h_sur.gcn1.linear.weight.sum": -14.92537977360189,
+        "global_q.features_extractor.h_sur.gcn1.linear.weight.norm": 9.16419186604748,
+        "global_q.features_extractor.h_sur.gcn1.linear.bias.sum": 0.7165874864440411,
+        "global_q.features_extractor.h_sur.gcn1.linear.bias.norm": 0.6085656887360531,
+        "global_q.features_extractor.h_sur.gcn2.linear.weight.sum": -8.072197560315544,
+        "global_q.features_extractor.h_sur.gcn2.linear.weight.norm": 9.402060780598953,
+        "global_q.features_extractor.h_sur.gcn2.linear.bias.sum": 1.1327209502924234,
+        "global_q.features_extractor.h_sur.gcn2.linear.bias.norm": 0.5952557062860023,
+        "global_q.features_extractor.h_sur.fc.weight.sum": -37.35936403051892,
+        "global_q.features_extractor.h_sur.fc.weight.norm": 9.36927514407166,
+        "global_q.features_extractor.h_sur.fc.bias.sum": -0.29968518391251564,
+        "global_q.features_extractor.h_sur.fc.bias.norm": 0.5746871108492428,
+        "global_q.features_extractor.h_env.fc.weight.sum": -0.021321480628103018,
+        "global_q.features_extractor.h_env.fc.weight.norm": 1.0120992342179387,
+        "global_q.features_extractor.h_env.fc.bias.sum": 0.11505511403083801,
+        "global_q.features_extractor.h_env.fc.bias.norm": 0.5312733105091632,
+        "global_q.features_extractor.h_ori.mlp.1.weight.sum": -3.2217832040332723,
+        "global_q.features_extractor.h_ori.mlp.1.weight.norm": 9.33171048606593,
+        "global_q.features_extractor.h_ori.mlp.1.bias.sum": 0.5492143118754029,
+        "global_q.features_extractor.h_ori.mlp.1.bias.norm": 0.6102495179582866,
+        "global_q.features_extractor.h_ori.mlp.3.weight.sum": 3.401005408151832,
+        "global_q.features_extractor.h_ori.mlp.3.weight.norm": 9.39592858225848,
+        "global_q.features_extractor.h_ori.mlp.3.bias.sum": -0.29248130205087364,
+        "global_q.features_extractor.h_ori.mlp.3.bias.norm": 0.5860210189030515,
+        "global_q.q_net.1.weight.sum": 29.292500725595687,
+        "global_q.q_net.1.weight.norm": 6.482383343122672,
+        "global_q.q_net.1.bias.sum": -0.8733854944148334,
+        "global_q.q_net.1.bias.norm": 0.5281067665006024,
+        "global_q_target.features_extractor.h_sur.gcn1.linear.weight.sum": -1.2473322868681862,
+        "global_q_target.features_extractor.h_sur.gcn1.linear.weight.norm": 9.050759660991808,
+        "global_q_target.features_extractor.h_sur.gcn1.linear.bias.sum": 0.1410546973347664,
+        "global_q_target.features_extractor.h_sur.gcn1.linear.bias.norm": 0.5726205499068608,
+        "global_q_target.features_extractor.h_sur.gcn2.linear.weight.sum": 16.635062128305435,
+        "global_q_target.features_extractor.h_sur.gcn2.linear.weight.norm": 9.240638284596137,
+        "global_q_target.features_extractor.h_sur.gcn2.linear.bias.sum": 0.25106387585401535,
+        "global_q_target.features_extractor.h_sur.gcn2.linear.bias.norm": 0.5558566972530689,
+        "global_q_target.features_extractor.h_sur.fc.weight.sum": 6.904106594622135,
+        "global_q_target.features_extractor.h_sur.fc.weight.norm": 9.24094711481905,
+        "global_q_target.features_extractor.h_sur.fc.bias.sum": 0.7716604471206665,
+        "global_q_target.features_extractor.h_sur.fc.bias.norm": 0.5376422651550735,
+        "global_q_target.features_extractor.h_env.fc.weight.sum": 0.7578051378950477,
+        "global_q_target.features_extractor.h_env.fc.weight.norm": 1.6339902905398866,
+        "global_q_target.features_extractor.h_env.fc.bias.sum": 0.7912354022264481,
+        "global_q_target.features_extractor.h_env.fc.bias.norm": 0.5832886526635362,
+        "global_q_target.features_extractor.h_ori.mlp.1.weight.sum": -3.306899820410763,
+        "global_q_target.features_extractor.h_ori.mlp.1.weight.norm": 9.192741612154771,
+        "global_q_target.features_extractor.h_ori.mlp.1.bias.sum": 1.4550437554717064,
+        "global_q_target.features_extractor.h_ori.mlp.1.bias.norm": 0.5936508981497032,
+        "global_q_target.features_extractor.h_ori.mlp.3.weight.sum": -10.19626022875309,
+        "global_q_target.features_extractor.h_ori.mlp.3.weight.norm": 9.207934061270043,
+        "global_q_target.features_extractor.h_ori.mlp.3.bias.sum": -0.06644456833600998,
+        "global_q_target.features_extractor.h_ori.mlp.3.bias.norm": 0.564508314809157,
+        "global_q_target.q_net.1.weight.sum": 2.5287735711929824,
+        "global_q_target.q_net.1.weight.norm": 6.4537989068251,
+        "global_q_target.q_net.1.bias.sum": 0.3255725444178097,
+        "global_q_target.q_net.1.bias.norm": 0.577560265334299,
+    },
+    "MlpPolicy": {
+        "individual_q.features_extractor.mlp.1.weight.sum": 12.418495150108356,
+        "individual_q.features_extractor.mlp.1.weight.norm": 9.287759401344744,
+        "individual_q.features_extractor.mlp.1.bias.sum": -0.06880327306862455,
+        "individual_q.features_extractor.mlp.1.bias.norm": 0.5717754804645949,
+        "individual_q.features_extractor.mlp.3.weight.sum": 13.357787642969924,
+        "individual_q.features_extractor.mlp.3.weight.norm": 9.22007657989517,
+        "individual_q.features_extractor.mlp.3.bias.sum": -0.5334787106548902,
+        "individual_q.features_extractor.mlp.3.bias.norm": 0.5495894323295544,
+        "individual_q.q_net.1.weight.sum": 0.4899636008485686,
+        "individual_q.q_net.1.weight.norm": 1.27257420510259,
+        "individual_q.q_net.1.bias.sum": 0.5042475163936615,
+        "individual_q.q_net.1.bias.norm": 0.6969472299074417,
+        "individual_q_target.features_extractor.mlp.1.weight.sum": -6.883924113642934,
+        "individual_q_target.features_extractor.mlp.1.weight.norm": 9.171849838556096,
+        "individual_q_target.features_extractor.mlp.1.bias.sum": -0.5927603170275688,
+        "individual_q_target.features_extractor.mlp.1.bias.norm": 0.5802410608750566,
+        "individual_q_target.features_extractor.mlp.3.weight.sum": -3.070399023592472,
+        "individual_q_target.features_extractor.mlp.3.weight.norm": 9.225613978656051,
+        "individual_q_target.features_extractor.mlp.3.bias.sum": -0.24674786627292633,
+        "individual_q_target.features_extractor.mlp.3.bias.norm": 0.5446525458640049,
+        "individual_q_target.q_net.1.weight.sum": -1.3554300740361214,
+        "individual_q_target.q_net.1.weight.norm": 1.2727684994355424,
+        "individual_q_target.q_net.1.bias.sum": -0.9173908233642578,
+        "individual_q_target.q_net.1.bias.norm": 0.5128840338114787,
+        "global_q.features_extractor.mlp.1.weight.sum": 0.8020658561727032,
+        "global_q.features_extractor.mlp.1.weight.norm": 9.34762974273698,
+        "global_q.features_extractor.mlp.1.bias.sum": 0.6269432877888903,
+        "global_q.features_extractor.mlp.1.bias.norm": 0.5969891184774012,
+        "global_q.features_extractor.mlp.3.weight.sum": 8.149419445238891,
+        "global_q.features_extractor.mlp.3.weight.norm": 9.414910590339405,
+        "global_q.features_extractor.mlp.3.bias.sum": -0.25425763276871294,
+        "global_q.features_extractor.mlp.3.bias.norm": 0.5689635502586798,
+        "global_q.q_net.1.weight.sum": 25.496336211217567,
+        "global_q.q_net.1.weight.norm": 6.474688747903285,
+        "global_q.q_net.1.bias.sum": 0.44736183958593756,
+        "global_q.q_net.1.bias.norm": 0.561217918656341,
+        "global_q_target.features_extractor.mlp.1.weight.sum": -4.413536786369605,
+        "global_q_target.features_extractor.mlp.1.weight.norm": 9.244064259709967,
+        "global_q_target.features_extractor.mlp.1.bias.sum": -0.22416754066944122,
+        "global_q_target.features_extractor.mlp.1.bias.norm": 0.5866387187252837,
+        "global_q_target.features_extractor.mlp.3.weight.sum": 9.768517516553402,
+        "global_q_target.features_extractor.mlp.3.weight.norm": 9.220818539468764,
+        "global_q_target.features_extractor.mlp.3.bias.sum": -0.1357237994670868,
+        "global_q_target.features_extractor.mlp.3.bias.norm": 0.5844364713411755,
+        "global_q_target.q_net.1.weight.sum": -12.632685706019402,
+        "global_q_target.q_net.1.weight.norm": 6.4284987670891836,
+        "global_q_target.q_net.1.bias.sum": 0.24025761568918824,
+        "global_q_target.q_net.1.bias.norm": 0.5335824431212646,
+    },
+}
+
+
+@pytest.mark.parametrize("policy", ["MultiAgentHighway", "MlpPolicy"])
+def test_parameters_after_train_equal_the_frozen_values(policy):
+    values = train_values(policy)
+    assert set(values) == set(FROZEN_TRAIN[policy])
+    for key, expected in FROZEN_TRAIN[policy].items():
         assert values[key] == pytest.approx(expected, rel=1e-4, abs=1e-6), key
