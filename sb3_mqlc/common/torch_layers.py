@@ -99,8 +99,10 @@ class HSurExtractor(BaseFeaturesExtractor):
         adjacency = normalized_adjacency(relative * half, present, self.edge_radius)
         nodes = th.relu(self.gcn1(relative, adjacency))
         nodes = th.relu(self.gcn2(nodes, adjacency))
-        mask = present.reshape(batch, -1, 1)
-        pooled = (nodes.reshape(batch, -1, nodes.shape[-1]) * mask).sum(dim=1) / mask.sum(dim=1).clamp(min=1.0)
+        mask = present.reshape(batch, 1, -1)
+        # masked mean-pool as one (1, M) @ (M, D) product per sample: one kernel instead of a
+        # broadcast multiply and a reduction over the (B, M, D) node features (forward and backward)
+        pooled = (mask @ nodes.reshape(batch, -1, nodes.shape[-1])).squeeze(1) / mask.sum(dim=2).clamp(min=1.0)
         return th.relu(self.fc(pooled))
 
 

@@ -316,13 +316,14 @@ class MQLC(OffPolicyAlgorithm):
         agent_rewards = data.agent_rewards
         if agent_rewards is None:
             raise ValueError("the replay buffer must provide agent_rewards (use JointReplayBuffer)")
-        with th.no_grad():
+        with th.inference_mode():  # the targets: no graph, no version counters
             next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
             next_ind_max, next_greedy = next_ind.max(dim=-1)
             target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
             next_glo = self.global_q_target(data.next_observations)  # (B, A^N)
             next_glo = next_glo.gather(1, joint_index(next_greedy, self.n_actions).unsqueeze(1))
             target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
+        target_ind, target_glo = target_ind.clone(), target_glo.clone()  # usable outside inference mode
         ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
         ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
         glo_taken = self.global_q(data.observations).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
