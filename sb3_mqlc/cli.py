@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 
 import gymnasium as gym
 
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, add_checkpoint_argument, learn_with_checkpoints, resume_latest
 from sb3_mqlc.envs import SCENARIOS, make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
@@ -28,13 +30,29 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
     config = spec.make_env_config(json.loads(args.config) if args.config else None)
     venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=seed, config=config)
-    model = spec.build(venv, seed, load_hyperparams(args.hyperparams))
+    hyperparams = load_hyperparams(args.hyperparams)
+    model = spec.build(venv, seed, hyperparams)
     start = time.time()
     n_agents = venv.action_space.nvec.size
-    model.learn(total_timesteps=spec.timesteps(args.joint_steps, n_agents), progress_bar=args.progress_bar)
     out = Path(args.out)
+    checkpoints = out / CHECKPOINT_DIR
+    settings = {k: getattr(args, k) for k in ("algo", "scenario", "seed", "n_envs", "config", "joint_steps")}
+    settings["hyperparams"] = hyperparams
+    resumed = resume_latest(model, checkpoints, settings) if args.checkpoint_every else None
+    if resumed is not None:
+        print(f"resuming from {resumed.path} ({resumed.num_timesteps} timesteps done)")
+    learn_with_checkpoints(
+        model,
+        spec.timesteps(args.joint_steps, n_agents),
+        checkpoints,
+        spec.timesteps(args.checkpoint_every, n_agents) if args.checkpoint_every else None,
+        resumed=resumed,
+        settings=settings,
+        progress_bar=args.progress_bar,
+    )
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
+    shutil.rmtree(checkpoints, ignore_errors=True)  # the run is complete: a rerun trains anew
     print(f"trained {args.algo} for {args.joint_steps} joint env steps in {time.time() - start:.0f} s -> {out}")
 
 
@@ -62,6 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--n-envs", type=int, default=1)
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
     train.add_argument("--progress-bar", action="store_true")
+    add_checkpoint_argument(train)
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")

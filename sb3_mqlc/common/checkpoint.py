@@ -24,6 +24,7 @@ resets them (the episode in progress is cut, as at a time limit) and a warning s
 
 from __future__ import annotations
 
+import argparse
 import os
 import pickle
 import random
@@ -42,6 +43,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecEnvWrapper
 
+CHECKPOINT_DIR = "checkpoints"
+"""The checkpoint folder inside a run's output folder."""
 PREFIX = "checkpoint_"
 MODEL_FILE = "model.zip"
 BUFFER_FILE = "replay_buffer.pkl"
@@ -288,7 +291,26 @@ def learn_with_checkpoints(
         )
 
 
+def add_checkpoint_argument(parser: argparse.ArgumentParser) -> None:
+    """``--checkpoint-every N`` (joint env steps) on a command's parser."""
+    parser.add_argument(
+        "--checkpoint-every",
+        type=_positive_int,
+        default=None,
+        help="save a checkpoint every N joint env steps (last 2 kept); rerunning the same command resumes from it",
+    )
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--checkpoint-every must be >= 1 joint env step, got {value}")
+    return value
+
+
 __all__ = [
+    "CHECKPOINT_DIR",
+    "add_checkpoint_argument",
     "Checkpoint",
     "CheckpointCallback",
     "latest_checkpoint",

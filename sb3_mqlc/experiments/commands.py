@@ -24,6 +24,7 @@ from typing import Any
 
 import yaml
 
+from sb3_mqlc.common.checkpoint import add_checkpoint_argument
 from sb3_mqlc.envs import SCENARIOS
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
 
@@ -52,6 +53,7 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     p.add_argument("--config", help='JSON of env config overrides, e.g. \'{"simulation": "fast"}\'')
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")
+    add_checkpoint_argument(p)
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
@@ -80,7 +82,9 @@ def _seeds(args: argparse.Namespace) -> list[int]:
 def _run(runs: list, args: argparse.Namespace, title: str) -> None:
     from sb3_mqlc.experiments.runner import Experiment
 
-    exp = Experiment(runs, Path(args.out), title=title, command=_command_line()).run(workers=args.workers)
+    exp = Experiment(
+        runs, Path(args.out), title=title, command=_command_line(), checkpoint_every=args.checkpoint_every
+    ).run(workers=args.workers)
     print(exp.markdown())
     print(f"wrote {args.out}/table.md, episodes.csv, curves.csv, curves.png")
     if exp.failures:

@@ -27,6 +27,7 @@ import json
 import math
 import os
 import re
+import shutil
 import sys
 import time
 import traceback
@@ -38,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
@@ -134,8 +136,13 @@ def curve_seeds(spec: RunSpec) -> list[int]:
     return eval_seeds(spec.curve_episodes, offset=CURVE_SEED_OFFSET) if spec.curve_episodes > 0 else []
 
 
-def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: list, position: int | None):
-    """An SB3 callback: periodic evaluation on fixed seeds (the curve) and a joint-step progress bar."""
+def _make_callback(
+    eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: list, position: int | None, next_eval: int = 0
+):
+    """An SB3 callback: periodic evaluation on fixed seeds (the curve) and a joint-step progress bar.
+
+    ``next_eval``: the joint step of the next evaluation (0 for a new run; a resumed run's from its checkpoint).
+    """
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
 
@@ -144,7 +151,7 @@ def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: li
 
     class CurveCallback(BaseCallback):
         def _on_training_start(self) -> None:
-            self.next_eval = 0
+            self.next_eval = next_eval
             self.bar = tqdm(
                 total=spec.joint_steps,
                 desc=f"{spec.row[:28]} s{spec.seed}",
@@ -154,7 +161,7 @@ def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: li
                 dynamic_ncols=True,
                 mininterval=1.0 if sys.stderr.isatty() else 30.0,
             )
-            self._evaluate_if_due(0)
+            self._evaluate_if_due(self.num_timesteps // steps_per_joint)
 
         def _evaluate_if_due(self, joint: int) -> None:
             if spec.eval_points > 0 and joint >= self.next_eval and self.next_eval < spec.joint_steps:
@@ -175,8 +182,19 @@ def _make_callback(eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: li
     return CurveCallback()
 
 
-def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_model: bool = True) -> dict[str, Any]:
-    """Train and evaluate one run (or load it if it has finished before); returns its result."""
+def run_one(
+    spec: RunSpec,
+    out: str | Path,
+    position: int | None = None,
+    save_model: bool = True,
+    checkpoint_every: int | None = None,
+) -> dict[str, Any]:
+    """Train and evaluate one run (or load it if it has finished before); returns its result.
+
+    :param checkpoint_every: joint env steps between checkpoints (``None``: none) under
+        ``<run_dir>/checkpoints``; an unfinished run with a checkpoint resumes from it (exactly:
+        :mod:`sb3_mqlc.common.checkpoint`), the checkpoints are deleted once ``result.json`` is written
+    """
     import gymnasium as gym
     import torch
 
@@ -198,12 +216,34 @@ def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_mo
     eval_env = gym.make("MultiAgentHighway-v0", scenario=spec.scenario, config=env_config)
     model = algo.build(venv, seed, dict(spec.hyperparams))
     curve: list[dict[str, float]] = []
+    checkpoints = run_dir / CHECKPOINT_DIR
     start = time.time()
+    done_seconds = 0.0
     if algo.trainable:
         steps_per_joint = algo.timesteps(1, n_agents)
-        callback = _make_callback(eval_env, spec, steps_per_joint, curve, position)
-        model.learn(total_timesteps=algo.timesteps(spec.joint_steps, n_agents), callback=callback)
-    train_seconds = time.time() - start
+        resumed = resume_latest(model, checkpoints, spec.settings()) if checkpoint_every else None
+        if resumed is not None:
+            curve.extend(resumed.extra["curve"])
+            done_seconds = resumed.extra["train_seconds"]
+        callback = _make_callback(
+            eval_env, spec, steps_per_joint, curve, position, resumed.extra["next_eval"] if resumed else 0
+        )
+
+        def checkpoint_state() -> dict[str, Any]:
+            seconds = done_seconds + time.time() - start
+            return {"curve": list(curve), "next_eval": callback.next_eval, "train_seconds": seconds}  # type: ignore[attr-defined]
+
+        learn_with_checkpoints(
+            model,
+            algo.timesteps(spec.joint_steps, n_agents),
+            checkpoints,
+            algo.timesteps(checkpoint_every, n_agents) if checkpoint_every else None,
+            resumed=resumed,
+            settings=spec.settings(),
+            callback=callback,
+            extra=checkpoint_state,
+        )
+    train_seconds = done_seconds + time.time() - start
     start = time.time()
     episodes = evaluate(model, eval_env, eval_seeds(spec.eval_episodes))
     eval_seconds = time.time() - start
@@ -234,12 +274,15 @@ def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_mo
     tmp = run_dir / (RESULT_FILE + ".tmp")
     tmp.write_text(json.dumps(result, indent=1))
     os.replace(tmp, run_dir / RESULT_FILE)
+    shutil.rmtree(checkpoints, ignore_errors=True)
     return result
 
 
-def _worker(spec: RunSpec, out: str, position: int | None) -> tuple[RunSpec, dict[str, Any] | None, str | None]:
+def _worker(
+    spec: RunSpec, out: str, position: int | None, checkpoint_every: int | None = None
+) -> tuple[RunSpec, dict[str, Any] | None, str | None]:
     try:
-        return spec, run_one(spec, out, position=position), None
+        return spec, run_one(spec, out, position=position, checkpoint_every=checkpoint_every), None
     except Exception:  # noqa: BLE001 - one failed run must not stop the others
         return spec, None, traceback.format_exc()
 
@@ -253,12 +296,15 @@ class Experiment:
 
     :param title: heading of the Markdown table
     :param command: the command line that made it (written above the table)
+    :param checkpoint_every: joint env steps between a run's checkpoints (``None``: none); an
+        interrupted run resumes from its last one
     """
 
     runs: list[RunSpec]
     out: Path
     title: str = "Comparison"
     command: str = ""
+    checkpoint_every: int | None = None
     results: dict[RunSpec, dict[str, Any]] = field(default_factory=dict)
     failures: dict[RunSpec, str] = field(default_factory=dict)
 
@@ -284,14 +330,17 @@ class Experiment:
         )
         if workers <= 1:
             for spec in todo:
-                self._collect(*_worker(spec, str(self.out), None))
+                self._collect(*_worker(spec, str(self.out), None, self.checkpoint_every))
                 overall.update()
         else:
             import multiprocessing
 
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                futures = [pool.submit(_worker, spec, str(self.out), 1 + i % workers) for i, spec in enumerate(todo)]
+                futures = [
+                    pool.submit(_worker, spec, str(self.out), 1 + i % workers, self.checkpoint_every)
+                    for i, spec in enumerate(todo)
+                ]
                 for future in as_completed(futures):
                     self._collect(*future.result())
                     overall.update()

@@ -1,0 +1,112 @@
+"""A run killed with SIGKILL resumes from its last checkpoint with the same command, exactly."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch as th
+import yaml
+
+from sb3_mqlc.cli import main
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, list_checkpoints
+from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
+from sb3_mqlc.mqlc import QCOMBO
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 6}
+HYPERPARAMS = {
+    "learning_starts": 10,
+    "buffer_size": 500,
+    "target_update_interval": 20,
+    "policy_kwargs": {"features_extractor_kwargs": {"net_arch": [16, 16]}},
+}
+
+
+def train_args(out: Path, hyperparams: Path, joint_steps: int) -> list[str]:
+    return [
+        "train",
+        "--algo",
+        "qcombo",
+        "--scenario",
+        "sparse",
+        "--config",
+        json.dumps(TINY),
+        "--hyperparams",
+        str(hyperparams),
+        "--joint-steps",
+        str(joint_steps),
+        "--checkpoint-every",
+        "40",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+    ]
+
+
+def kill_after_first_checkpoint(cmd: list[str], checkpoints: Path, timeout: float = 240.0) -> None:
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + timeout
+    while not list_checkpoints(checkpoints):
+        assert proc.poll() is None, f"the run ended before its first checkpoint: {proc.stderr.read().decode()}"
+        assert time.time() < deadline, "no checkpoint appeared"
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL
+
+
+def test_sigkilled_train_resumes_to_the_uninterrupted_parameters(tmp_path):
+    hyperparams = tmp_path / "hp.yaml"
+    hyperparams.write_text(yaml.safe_dump(HYPERPARAMS))
+    joint_steps = 320
+    main(train_args(tmp_path / "straight", hyperparams, joint_steps))
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "sb3_mqlc.cli", *train_args(killed, hyperparams, joint_steps)]
+    kill_after_first_checkpoint(cmd, killed / CHECKPOINT_DIR)
+    assert not (killed / "model.zip").exists()
+    saved = list_checkpoints(killed / CHECKPOINT_DIR)
+    assert 1 <= len(saved) <= 2 and int(saved[-1].name.split("_")[-1]) < joint_steps
+    main(train_args(killed, hyperparams, joint_steps))  # the same command again
+    assert not (killed / CHECKPOINT_DIR).exists()  # removed once the model is saved
+    a = QCOMBO.load(tmp_path / "straight" / "model.zip", device="cpu")
+    b = QCOMBO.load(killed / "model.zip", device="cpu")
+    assert a.num_timesteps == b.num_timesteps == joint_steps
+    for key, value in a.policy.state_dict().items():
+        assert th.equal(value, b.policy.state_dict()[key]), key
+
+
+def test_runner_resumes_a_killed_run_with_its_curve(tmp_path):
+    spec = RunSpec(
+        algo="qcombo",
+        seed=0,
+        scenario="sparse",
+        joint_steps=240,
+        eval_episodes=1,
+        eval_points=4,
+        curve_episodes=1,
+        config=TINY,
+        hyperparams=HYPERPARAMS,
+    )
+    straight = run_one(spec, tmp_path / "straight", checkpoint_every=40)
+    script = (
+        "import json, sys; from sb3_mqlc.experiments.runner import RunSpec, run_one; "
+        "run_one(RunSpec(**json.loads(sys.argv[1])), sys.argv[2], checkpoint_every=40)"
+    )
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-c", script, json.dumps(spec.settings()), str(killed)]
+    kill_after_first_checkpoint(cmd, spec.run_dir(killed) / CHECKPOINT_DIR)
+    assert not (spec.run_dir(killed) / RESULT_FILE).exists()
+    resumed = run_one(spec, killed, checkpoint_every=40)
+    assert [p["joint_steps"] for p in resumed["curve"]] == [p["joint_steps"] for p in straight["curve"]]
+    assert resumed["curve"] == straight["curve"]
+    assert resumed["episodes"] == straight["episodes"]
+    assert not (spec.run_dir(killed) / CHECKPOINT_DIR).exists()
