@@ -20,6 +20,7 @@ module imports no algorithm package.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +30,7 @@ import yaml
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mqlc.baselines.dqn import make_dqn
+from sb3_mqlc.common.replay_ratio import keep_replay_ratio
 
 
 @dataclass(frozen=True)
@@ -117,6 +119,12 @@ def _mqlc_family(
 
         def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
             kwargs = {**switches, **hp}
+            if venv.num_envs > 1 and not {"train_freq", "gradient_steps"} & set(kwargs):
+                # K envs at the single-env replay ratio (1 gradient step per 4 joint transitions)
+                defaults = inspect.signature(MQLC.__init__).parameters
+                kwargs["train_freq"], kwargs["gradient_steps"] = keep_replay_ratio(
+                    venv.num_envs, defaults["train_freq"].default, defaults["gradient_steps"].default
+                )
             return cls(kwargs.pop("policy", policy), venv, seed=seed, **kwargs)
 
         env_config = {} if intention is None else {"intention": intention}
