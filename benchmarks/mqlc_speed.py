@@ -1,20 +1,24 @@
-"""MQLC's cost: wall-clock per joint env step against SB3 DQN, and ``predict`` time.
+"""MQLC's clock: ``learn()`` joint steps/s against QCOMBO and SB3 DQN, the cost split, the gradient step.
 
-1. Training: MQLC (``"MultiAgentHighway"`` policy, its defaults: a gradient step on both networks
-   every 4 joint steps) and SB3 ``DQN("MlpPolicy")`` through ``AgentVecEnv`` with B-GAP's
-   settings (``sb3_mqlc.baselines.dqn.make_dqn``), each on its own ``normal`` env, for the same
-   budget in joint env steps. The budget is run in interleaved rounds (a chunk of MQLC, a chunk
-   of DQN, ...) so that a busier moment of a shared machine hits both alike; the ratio is
-   MQLC's seconds per joint step over DQN's. ``--mqlc-train-freq 1 --dqn-train-freq 1`` compares
-   one gradient step per joint step for both.
-2. ``predict`` on ``dense`` (5 agents, top-2: at most 2^5 = 32 candidates): the network time
-   (``MQLCPolicy._predict`` on a ready tensor: individual Q of the 5 agents, urgency, global Q,
-   arbitration) as wall-clock median and as thread CPU time (what it costs when the machine is
-   shared), and the full ``model.predict`` from a NumPy observation.
+1. The core: the rate of a 256-wide float32 matmul (``(M, 256) @ (256, 256)``, M = B·N·V of the
+   gradient step's largest product), the peak the networks' products can reach on it.
+2. The gradient step: ``MQLC.train`` (losses of Eq. 6-12, backward, clipping, both Adam steps)
+   with the Table 3 defaults on a replay buffer of real ``normal`` transitions: wall-clock and
+   thread CPU time per step, its FLOPs (``torch.utils.flop_counter``), the fraction of the peak.
+3. ``learn()`` with each algorithm's defaults, for the same budget in joint env steps: MQLC
+   (``"MultiAgentHighway"``), QCOMBO (``"MlpPolicy"``, individual arbitration) and SB3
+   ``DQN("MlpPolicy")`` through ``AgentVecEnv`` (``sb3_mqlc.baselines.dqn.make_dqn``), with one
+   env and with K envs (``DummyVecEnv``; MQLC / QCOMBO at the single-env replay ratio through
+   :func:`~sb3_mqlc.common.replay_ratio.keep_replay_ratio`, DQN with SB3's counting). The budget
+   runs in interleaved rounds (a chunk of each in turn) so a busier moment of a shared machine hits
+   all alike. Each run's time is split into simulation (``VecEnv.step``), action selection
+   (``predict`` in SB3's ``_sample_action``) and gradient steps (``train``); the rest is SB3's loop
+   and the replay buffer.
+4. ``predict`` on ``dense`` (5 agents, top-2): the network time and the full ``model.predict``.
 
-    python benchmarks/mqlc_speed.py --joint-steps 600 --rounds 6 --threads 1
+    python benchmarks/mqlc_speed.py --joint-steps 1200 --rounds 3 --threads 1
 
-Both algorithms run with the same torch thread count (``--threads``).
+Report the load average printed with the figures: on a shared machine they move with it.
 """
 
 from __future__ import annotations
@@ -24,42 +28,143 @@ import os
 import platform
 import statistics
 import time
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch as th
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from torch.utils.flop_counter import FlopCounterMode
 
 import sb3_mqlc  # noqa: F401  (registers MultiAgentHighway-v0)
-from sb3_mqlc import MQLC
+from sb3_mqlc import MQLC, QCOMBO
 from sb3_mqlc.baselines.dqn import make_dqn
+from sb3_mqlc.common.replay_ratio import keep_replay_ratio
 from sb3_mqlc.envs import make_joint_vec_env
 
 
-def training_speed(
-    scenario: str, joint_steps: int, rounds: int, seed: int, dqn_train_freq: int | None, mqlc_train_freq: int | None
-) -> dict:
-    mqlc_kwargs = {} if mqlc_train_freq is None else {"train_freq": mqlc_train_freq}
-    mqlc = MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed, **mqlc_kwargs)
-    overrides = {} if dqn_train_freq is None else {"train_freq": dqn_train_freq}
-    dqn = make_dqn(make_joint_vec_env(scenario, seed=seed + 1), seed=seed, **overrides)
-    n_agents = dqn.get_env().n_agents
+def matmul_gflops(rows: int, width: int = 256, repeats: int = 200) -> float:
+    """Median GFLOP/s of ``(rows, width) @ (width, width)`` plus bias on this core now."""
+    a, w, b = th.rand(rows, width), th.rand(width, width), th.rand(width)
+    for _ in range(10):
+        th.addmm(b, a, w)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        th.addmm(b, a, w)
+        times.append(time.perf_counter() - start)
+    return 2 * rows * width * width / statistics.median(times) / 1e9
+
+
+class TimedVecEnv(VecEnvWrapper):
+    """Adds up the seconds spent in ``step`` (the simulation, with its observation and reward)."""
+
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
+        self.seconds = 0.0
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._start = time.perf_counter()
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> Any:
+        out = self.venv.step_wait()
+        self.seconds += time.perf_counter() - self._start
+        return out
+
+    def __getattr__(self, name: str) -> Any:  # AgentVecEnv's n_agents etc.
+        return getattr(self.venv, name)
+
+
+def timed(method: Callable[..., Any], totals: dict[str, float], key: str) -> Callable[..., Any]:
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            totals[key] += time.perf_counter() - start
+
+    return wrapper
+
+
+def build(name: str, n_envs: int, seed: int, scenario: str) -> tuple[Any, TimedVecEnv, dict[str, float], int]:
+    """The model on a timed VecEnv of ``n_envs`` joint envs; its time totals; timesteps per joint step."""
+    venv = TimedVecEnv(make_joint_vec_env(scenario, n_envs=n_envs, seed=seed))
+    n_agents = int(venv.action_space.nvec.size)
+    if name == "DQN":
+        model = make_dqn(venv, seed=seed)
+        per_joint = n_agents
+    else:
+        cls = MQLC if name == "MQLC" else QCOMBO
+        train_freq, gradient_steps = keep_replay_ratio(n_envs, 4, 1)
+        policy = "MultiAgentHighway" if name == "MQLC" else "MlpPolicy"
+        model = cls(policy, venv, seed=seed, train_freq=train_freq, gradient_steps=gradient_steps)
+        per_joint = 1
+    totals = {"train": 0.0, "predict": 0.0}
+    model.train = timed(model.train, totals, "train")  # type: ignore[method-assign]
+    model.predict = timed(model.predict, totals, "predict")  # type: ignore[method-assign]
+    return model, venv, totals, per_joint
+
+
+def learn_speed(scenario: str, joint_steps: int, rounds: int, seed: int, n_envs_list: list[int]) -> list[dict]:
+    runs = [(name, k) for k in n_envs_list for name in ("MQLC", "QCOMBO", "DQN")]
+    built = {run: build(run[0], run[1], seed, scenario) for run in runs}
+    seconds = dict.fromkeys(runs, 0.0)
     chunk = joint_steps // rounds
-    seconds = {"mqlc": 0.0, "dqn": 0.0}
     for r in range(rounds):
-        start = time.perf_counter()
-        mqlc.learn(chunk, reset_num_timesteps=r == 0)
-        seconds["mqlc"] += time.perf_counter() - start
-        start = time.perf_counter()
-        dqn.learn(chunk * n_agents, reset_num_timesteps=r == 0)
-        seconds["dqn"] += time.perf_counter() - start
-    steps = chunk * rounds
+        for run in runs:
+            model, _, _, per_joint = built[run]
+            start = time.perf_counter()
+            model.learn(chunk * per_joint, reset_num_timesteps=r == 0)
+            seconds[run] += time.perf_counter() - start
+    rows = []
+    for run in runs:
+        model, venv, totals, per_joint = built[run]
+        steps = model.num_timesteps // per_joint
+        total = seconds[run]
+        rows.append(
+            {
+                "algo": run[0],
+                "n_envs": run[1],
+                "joint_steps": steps,
+                "steps_per_s": steps / total,
+                "updates": model._n_updates,
+                "simulation": venv.seconds / total,
+                "predict": totals["predict"] / total,
+                "train": totals["train"] / total,
+                "train_ms_per_update": 1000 * totals["train"] / max(model._n_updates, 1),
+            }
+        )
+        venv.close()
+    return rows
+
+
+def gradient_step(scenario: str, seed: int, steps: int = 60) -> dict:
+    """``MQLC.train`` per gradient step on real transitions, its FLOPs and the matmul rows."""
+    model = MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed, learning_starts=0)
+    model.set_logger(configure(None, [""]))
+    model.learn(200)  # fills the buffer with real transitions (and warms up the kernels)
+    for _ in range(10):
+        model.train(gradient_steps=1, batch_size=model.batch_size)
+    wall, cpu = [], []
+    for _ in range(steps):
+        start, cpu_start = time.perf_counter(), time.thread_time()
+        model.train(gradient_steps=1, batch_size=model.batch_size)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.thread_time() - cpu_start)
+    with FlopCounterMode(display=False) as counter:
+        model.train(gradient_steps=1, batch_size=model.batch_size)
+    n, v = model.observation_space.shape[:2]
     return {
-        "joint_steps": steps,
-        "mqlc_ms_per_step": 1000 * seconds["mqlc"] / steps,
-        "dqn_ms_per_step": 1000 * seconds["dqn"] / steps,
-        "mqlc_updates": mqlc._n_updates,
-        "dqn_updates": dqn._n_updates,
-        "ratio": seconds["mqlc"] / seconds["dqn"],
+        "wall_ms": 1000 * statistics.median(wall),
+        "cpu_ms": 1000 * statistics.median(cpu),
+        "gflop": counter.get_total_flops() / 1e9,
+        "rows": model.batch_size * n * v,
     }
 
 
@@ -74,73 +179,65 @@ def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
     with th.no_grad():
         for _ in range(10):
             policy._predict(tensor, deterministic=True)
-        cpu_start = time.thread_time()
         for _ in range(repeats):
             start = time.perf_counter()
             policy._predict(tensor, deterministic=True)
             network.append(time.perf_counter() - start)
-        network_cpu = (time.thread_time() - cpu_start) / repeats
     for _ in range(repeats):
         start = time.perf_counter()
         model.predict(obs, deterministic=True)
         full.append(time.perf_counter() - start)
-    candidates = int(policy.last_arbitration.candidates.sum(-1).prod())
-    return {
-        "n_agents": model.n_agents,
-        "candidates": candidates,
-        "network_ms": 1000 * statistics.median(network),
-        "network_cpu_ms": 1000 * network_cpu,
-        "predict_ms": 1000 * statistics.median(full),
-    }
-
-
-def tiny_op_us(repeats: int = 2000) -> float:
-    """Median time of one trivial torch op (a 5x5 multiply): the machine's per-op floor right now."""
-    x = th.rand(5, 5)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        x * 2.0
-        times.append(time.perf_counter() - start)
-    return 1e6 * statistics.median(times)
+    return {"network_ms": 1000 * statistics.median(network), "predict_ms": 1000 * statistics.median(full)}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal")
     parser.add_argument("--predict-scenario", default="dense")
-    parser.add_argument("--joint-steps", type=int, default=600)
-    parser.add_argument("--rounds", type=int, default=6)
+    parser.add_argument("--joint-steps", type=int, default=1200, help="learn() budget per run, joint env steps")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--n-envs", type=int, nargs="+", default=[1, 8])
     parser.add_argument("--repeats", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--dqn-train-freq", type=int, default=None, help="default: make_dqn's (SB3's 4)")
-    parser.add_argument("--mqlc-train-freq", type=int, default=None, help="default: MQLC's (4)")
-    parser.add_argument("--skip-training", action="store_true")
+    parser.add_argument("--skip-learn", action="store_true")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
     print(
-        f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}, "
-        f"numpy {np.__version__}, torch {th.__version__}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch threads {args.threads}"
     )
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; one tiny torch op: {tiny_op_us():.1f} us")
+    print(f"torch {th.__version__}, numpy {np.__version__}; load average at start {os.getloadavg()[0]:.2f}")
+    step = gradient_step(args.scenario, args.seed)
+    peak = matmul_gflops(step["rows"])
+    print(f"matmul ({step['rows']}, 256) @ (256, 256): {peak:.0f} GFLOP/s (median)")
+    rate, cpu_rate = step["gflop"] / (step["wall_ms"] / 1000), step["gflop"] / (step["cpu_ms"] / 1000)
+    print(
+        f"MQLC gradient step on {args.scenario!r}: {step['wall_ms']:.2f} ms wall / {step['cpu_ms']:.2f} ms CPU "
+        f"(median), {step['gflop']:.3f} GFLOP -> {rate:.0f} GFLOP/s wall = {100 * rate / peak:.0f} % of the matmul rate, "
+        f"{cpu_rate:.0f} GFLOP/s of CPU time = {100 * cpu_rate / peak:.0f} %"
+    )
     pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
     print(
-        f"predict on {args.predict_scenario!r} ({pred['n_agents']} agents, {pred['candidates']} candidates in the "
-        f"product): network {pred['network_ms']:.3f} ms wall (median) / {pred['network_cpu_ms']:.3f} ms CPU "
-        f"(mean thread time), model.predict {pred['predict_ms']:.3f} ms wall (median)"
+        f"predict on {args.predict_scenario!r}: network {pred['network_ms']:.3f} ms, "
+        f"model.predict {pred['predict_ms']:.3f} ms (median)"
     )
-    if args.skip_training:
-        return
-    train = training_speed(
-        args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq, args.mqlc_train_freq
-    )
-    print(
-        f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "
-        f"rounds: MQLC {train['mqlc_ms_per_step']:.1f} ms/step ({train['mqlc_updates']} updates), DQN "
-        f"{train['dqn_ms_per_step']:.1f} ms/step ({train['dqn_updates']} updates); ratio MQLC/DQN "
-        f"{train['ratio']:.2f}"
-    )
+    if not args.skip_learn:
+        rows = learn_speed(args.scenario, args.joint_steps, args.rounds, args.seed, args.n_envs)
+        print(f"\nlearn() on {args.scenario!r}, interleaved in {args.rounds} rounds:")
+        print("| algo | envs | joint steps | joint steps/s | updates | ms/update | simulation | predict | train |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            print(
+                f"| {r['algo']} | {r['n_envs']} | {r['joint_steps']} | {r['steps_per_s']:.0f} | {r['updates']} | "
+                f"{r['train_ms_per_update']:.2f} | {100 * r['simulation']:.0f} % | {100 * r['predict']:.0f} % | "
+                f"{100 * r['train']:.0f} % |"
+            )
+        for k in args.n_envs:
+            by = {r["algo"]: r for r in rows if r["n_envs"] == k}
+            print(
+                f"K={k}: MQLC cost per joint step / DQN's = {by['DQN']['steps_per_s'] / by['MQLC']['steps_per_s']:.2f}"
+            )
+    print(f"load average at end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
