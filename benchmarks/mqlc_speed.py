@@ -213,7 +213,8 @@ def main() -> None:
     rate, cpu_rate = step["gflop"] / (step["wall_ms"] / 1000), step["gflop"] / (step["cpu_ms"] / 1000)
     print(
         f"MQLC gradient step on {args.scenario!r}: {step['wall_ms']:.2f} ms wall / {step['cpu_ms']:.2f} ms CPU "
-        f"(median), {step['gflop']:.3f} GFLOP -> {rate:.0f} GFLOP/s wall = {100 * rate / peak:.0f} % of the matmul rate, "
+        f"(median), {step['gflop']:.3f} GFLOP -> {rate:.0f} GFLOP/s wall = {100 * rate / peak:.0f} % of the matmul "
+        f"rate, "
         f"{cpu_rate:.0f} GFLOP/s of CPU time = {100 * cpu_rate / peak:.0f} %"
     )
     pred = predict_speed(args.predict_scenario, args.repeats, args.seed)
