@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import gymnasium as gym
 import optuna
@@ -63,6 +64,26 @@ class TrialEvalCallback(BaseCallback):
         self.last_mean_reward = -math.inf
         self.last_summary: dict[str, float] = {}
         self._next_eval = self.eval_every
+        self.reports: list[tuple[int, float]] = []
+
+    def state(self) -> dict[str, Any]:
+        """What a checkpoint keeps of this callback (:meth:`restore` puts it back)."""
+        return {
+            "eval_idx": self.eval_idx,
+            "next_eval": self._next_eval,
+            "last_mean_reward": self.last_mean_reward,
+            "last_summary": dict(self.last_summary),
+            "reports": list(self.reports),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Continue from a checkpoint's :meth:`state`, reporting its evaluations to this trial again
+        (a resumed trial is a new Optuna trial; the pruner compares it at the same steps)."""
+        self.eval_idx, self._next_eval = int(state["eval_idx"]), int(state["next_eval"])
+        self.last_mean_reward, self.last_summary = float(state["last_mean_reward"]), dict(state["last_summary"])
+        self.reports = [(int(step), float(value)) for step, value in state["reports"]]
+        for step, value in self.reports:
+            self.trial.report(value, step)
 
     def evaluate_now(self) -> bool:
         """Evaluate, report, and return ``False`` if training should stop."""
@@ -86,6 +107,7 @@ class TrialEvalCallback(BaseCallback):
                 f"Reward {self.last_mean_reward:.2f}, Length {summary['length_mean']:.1f}"
             )
         self.trial.report(self.last_mean_reward, self.eval_idx)
+        self.reports.append((self.eval_idx, self.last_mean_reward))
         if self.trial.should_prune():
             self.is_pruned = True
             return False

@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, add_checkpoint_argument
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
 
@@ -68,6 +69,7 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         default=0,
         help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
     )
+    add_checkpoint_argument(p)
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
     p.add_argument("--verbose", type=int, default=0)
     p.set_defaults(func=cmd_tune)
@@ -96,6 +98,8 @@ def cmd_tune(args: argparse.Namespace) -> None:
         seed=args.seed,
         hyperparams=load_hyperparams(args.hyperparams),
         verbose=args.verbose,
+        checkpoint_every=args.checkpoint_every,
+        checkpoint_dir=str(out / CHECKPOINT_DIR),
     )
     study = st.create_study(
         storage,
@@ -108,6 +112,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
         for key in ("algo", "scenario", "timesteps", "n_evaluations", "n_eval_episodes"):
             study.set_user_attr(key, getattr(args, key))
     print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
+    if args.checkpoint_every:
+        for number in st.requeue_interrupted_trials(study, out / CHECKPOINT_DIR):
+            print(f"trial {number} was interrupted: marked failed, its parameters queued to resume from its checkpoint")
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
     try:

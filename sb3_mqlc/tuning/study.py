@@ -23,6 +23,8 @@ import logging
 import math
 import os
 import re
+import shutil
+import socket
 import threading
 import time
 import traceback
@@ -39,6 +41,7 @@ from optuna.pruners import BasePruner, MedianPruner, NopPruner, SuccessiveHalvin
 from optuna.samplers import BaseSampler, RandomSampler, TPESampler
 from optuna.trial import FrozenTrial, TrialState
 
+from sb3_mqlc.common.checkpoint import latest_checkpoint, learn_with_checkpoints, resume_latest
 from sb3_mqlc.envs import ENV_ID, make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
@@ -223,6 +226,9 @@ class TuneObjective:
     :param seed: trial ``k`` trains with seed ``seed + k``
     :param hyperparams: fixed keyword arguments; sampled values take precedence (rl-zoo3's rule)
     :param sampler: the search space (default :data:`HYPERPARAMS_SAMPLER` ``[algo]``)
+    :param checkpoint_every: joint env steps between a trial's checkpoints (``None``: none)
+    :param checkpoint_dir: folder of the trials' checkpoints (``<dir>/trial<k>``); a trial
+        re-enqueued by :func:`requeue_interrupted_trials` resumes from its original's
     """
 
     algo: str
@@ -236,6 +242,8 @@ class TuneObjective:
     hyperparams: dict[str, Any] = field(default_factory=dict)
     sampler: Callable[..., dict[str, Any]] | None = None
     verbose: int = 0
+    checkpoint_every: int | None = None
+    checkpoint_dir: str | None = None
 
     def __post_init__(self) -> None:
         if self.sampler is None:
@@ -246,12 +254,25 @@ class TuneObjective:
             raise ValueError(f"need timesteps >= n_evaluations >= 1, got {self.timesteps} and {self.n_evaluations}")
 
     def __call__(self, trial: optuna.Trial) -> float:
+        number = int(trial.user_attrs.get(RESUMES_KEY, trial.number))  # a resumed trial keeps its seed
+        folder = trial_checkpoint_dir(self.checkpoint_dir, number) if self.checkpoint_every else None
+        try:
+            value = self._train_and_evaluate(trial, number, folder)
+        except Exception:  # pruned, diverged or failed: the trial is over, its checkpoints too
+            if folder is not None:
+                shutil.rmtree(folder, ignore_errors=True)
+            raise
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+        return value
+
+    def _train_and_evaluate(self, trial: optuna.Trial, number: int, folder: Path | None) -> float:
         register_envs()
         spec = get_algo(self.algo)
         sampled = self.sampler(trial, 5, self.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}})
         hyperparams = _merge(self.hyperparams, sampled)
         trial.set_user_attr("hyperparams", hyperparams)
-        seed = check_training_seed(self.seed + trial.number)
+        seed = check_training_seed(self.seed + number)
         make_config = getattr(spec, "make_env_config", None)
         config = make_config(self.config) if make_config is not None else self.config
         venv = make_joint_vec_env(self.scenario, n_envs=self.n_envs, seed=seed, config=config)
@@ -269,7 +290,22 @@ class TuneObjective:
             )
             try:
                 model = spec.build(venv, seed, copy.deepcopy(hyperparams))
-                model.learn(total_timesteps=total, callback=callback)
+                settings = {"hyperparams": hyperparams, "seed": seed, "total": total}
+                resumed = resume_latest(model, folder, settings) if folder is not None else None
+                if resumed is not None:
+                    callback.restore(resumed.extra["callback"])
+                if folder is not None:
+                    _write_owner(folder, trial.number)
+                learn_with_checkpoints(
+                    model,
+                    total,
+                    folder,
+                    spec.timesteps(self.checkpoint_every, n_agents) if self.checkpoint_every else None,
+                    resumed=resumed,
+                    settings=settings,
+                    callback=callback,
+                    extra=lambda: {"callback": callback.state()},
+                )
             except (AssertionError, ValueError, RuntimeError) as error:  # rl-zoo3: NaN -> pruned
                 if _looks_like_divergence(error) or not parameters_are_finite(model):
                     trial.set_user_attr("pruned_reason", f"diverged: {type(error).__name__}: {error}")
@@ -291,6 +327,62 @@ class TuneObjective:
             venv.close()
             eval_env.close()
             del model
+
+
+RESUMES_KEY = "resumes_trial"
+"""User attribute of a trial re-enqueued after an interruption: the number of the trial it continues."""
+
+OWNER_FILE = "owner.json"
+
+
+def trial_checkpoint_dir(root: str | os.PathLike | None, number: int) -> Path:
+    """The checkpoint folder of trial ``number`` (the original trial's number for a resumed one)."""
+    if root is None:
+        raise ValueError("checkpoint_every needs a checkpoint_dir")
+    return Path(root) / f"trial{number}"
+
+
+def _write_owner(folder: Path, trial_number: int) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    owner = {"host": socket.gethostname(), "pid": os.getpid(), "trial": trial_number}
+    (folder / OWNER_FILE).write_text(json.dumps(owner))
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def requeue_interrupted_trials(study: optuna.Study, checkpoint_dir: str | os.PathLike) -> list[int]:
+    """Give the study's interrupted trials back to the queue, to be resumed from their checkpoints.
+
+    A trial counts as interrupted when it is still ``RUNNING`` in the study, has a checkpoint
+    under ``checkpoint_dir`` and the process that ran it (recorded on this host) is gone (killed,
+    preempted). It is marked failed (user attribute ``error``) and a trial with the same parameters
+    is enqueued with ``resumes_trial`` set; :class:`TuneObjective` then continues it from the
+    checkpoint with the original seed and re-reports its evaluations.
+
+    :return: the numbers of the trials given back
+    """
+    requeued = []
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        number = int(trial.user_attrs.get(RESUMES_KEY, trial.number))
+        folder = trial_checkpoint_dir(checkpoint_dir, number)
+        owner_file = folder / OWNER_FILE
+        if latest_checkpoint(folder) is None or not owner_file.exists():
+            continue
+        owner = json.loads(owner_file.read_text())
+        if owner["host"] != socket.gethostname() or _process_alive(int(owner["pid"])):
+            continue
+        study.tell(trial.number, state=TrialState.FAIL)
+        study.enqueue_trial(trial.params, user_attrs={RESUMES_KEY: number})
+        requeued.append(trial.number)
+    return requeued
 
 
 # --- workers ---------------------------------------------------------------------------------------
