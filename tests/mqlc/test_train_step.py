@@ -183,12 +183,15 @@ FROZEN: dict[str, dict[str, float]] = {
 }
 
 
+def assert_frozen(values: dict[str, float], frozen: dict[str, float]) -> None:
+    assert set(values) == set(frozen)
+    for key, expected in frozen.items():
+        assert values[key] == pytest.approx(expected, rel=1e-4, abs=1e-6), key
+
+
 @pytest.mark.parametrize("policy", ["MultiAgentHighway", "MlpPolicy"])
 def test_losses_and_gradients_equal_the_frozen_values(policy):
-    values = step_values(policy)
-    assert set(values) == set(FROZEN[policy])
-    for key, expected in FROZEN[policy].items():
-        assert values[key] == pytest.approx(expected, rel=1e-4, abs=1e-6), key
+    assert_frozen(step_values(policy), FROZEN[policy])
 
 
 FROZEN_TRAIN: dict[str, dict[str, float]] = {
@@ -361,7 +364,4 @@ FROZEN_TRAIN: dict[str, dict[str, float]] = {
 
 @pytest.mark.parametrize("policy", ["MultiAgentHighway", "MlpPolicy"])
 def test_parameters_after_train_equal_the_frozen_values(policy):
-    values = train_values(policy)
-    assert set(values) == set(FROZEN_TRAIN[policy])
-    for key, expected in FROZEN_TRAIN[policy].items():
-        assert values[key] == pytest.approx(expected, rel=1e-4, abs=1e-6), key
+    assert_frozen(train_values(policy), FROZEN_TRAIN[policy])
