@@ -10,10 +10,11 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import torch as th
 import yaml
 
-from sb3_mqlc.cli import main
+from sb3_mqlc.cli import build_parser, main
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, list_checkpoints
 from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
 from sb3_mqlc.mqlc import QCOMBO
@@ -110,3 +111,22 @@ def test_runner_resumes_a_killed_run_with_its_curve(tmp_path):
     assert resumed["curve"] == straight["curve"]
     assert resumed["episodes"] == straight["episodes"]
     assert not (spec.run_dir(killed) / CHECKPOINT_DIR).exists()
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["train", "--out", "x"],
+        ["compare", "--out", "x"],
+        ["ablate", "--out", "x"],
+        ["sweep", "--param", "reg_coef", "--values", "0.1", "--out", "x"],
+        ["predictors", "--out", "x"],
+        ["tune"],
+    ],
+)
+def test_every_training_command_takes_checkpoint_every(command, capsys):
+    assert build_parser().parse_args([*command, "--checkpoint-every", "500"]).checkpoint_every == 500
+    assert build_parser().parse_args(command).checkpoint_every is None
+    with pytest.raises(SystemExit):
+        build_parser().parse_args([*command, "--checkpoint-every", "0"])
+    assert "--checkpoint-every must be >= 1 joint env step, got 0" in capsys.readouterr().err
