@@ -19,7 +19,8 @@ before the next env step), the one point of SB3's loop where no collection or up
 done; a resumed ``learn()`` starts exactly there. With a VecEnv that can be pickled (``DummyVecEnv``
 and wrappers of it) the resumed run then repeats the uninterrupted one number for number. A
 ``SubprocVecEnv`` keeps its envs in other processes: their state is not saved, the resumed run
-resets them (the episode in progress is cut, as at a time limit) and a warning says so.
+resets them (the episode in progress is cut, as at a time limit) and a warning says so; the same
+holds for any VecEnv that cannot be pickled.
 """
 
 from __future__ import annotations
@@ -85,10 +86,14 @@ def _innermost(venv: VecEnv) -> VecEnv:
 
 
 def _env_state(model: BaseAlgorithm) -> bytes | None:
+    """The pickled VecEnv, or ``None`` where its envs live in other processes or do not pickle."""
     env = model.get_env()
     if env is None or isinstance(_innermost(env), SubprocVecEnv):
         return None
-    return cloudpickle.dumps(env)
+    try:
+        return cloudpickle.dumps(env)
+    except (pickle.PicklingError, TypeError, AttributeError):  # e.g. an env holding a handle or a lock
+        return None
 
 
 def _rng_states(model: BaseAlgorithm) -> dict[str, Any]:
@@ -130,8 +135,8 @@ def save_checkpoint(
     env_state = _env_state(model)
     if env_state is None and model.get_env() is not None:
         warnings.warn(
-            "the envs run in other processes (SubprocVecEnv): their state is not checkpointed, a resumed run "
-            "resets them and will not repeat the uninterrupted run exactly",
+            f"the envs of {type(model.get_env()).__name__} run in other processes or cannot be pickled: their "
+            "state is not checkpointed, a resumed run resets them and will not repeat the uninterrupted run exactly",
             stacklevel=2,
         )
     state = {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_mqlc import QCOMBO
 from sb3_mqlc.common.checkpoint import (
@@ -101,3 +102,31 @@ def test_resume_with_other_settings_is_refused(tmp_path):
         resume_latest(build(), tmp_path, settings={"reg_coef": 0.5})
     with pytest.raises(ValueError, match="every must be >= 1"):
         CheckpointCallback(tmp_path, 0)
+
+
+def test_subproc_envs_resume_without_loss_but_with_a_warning(tmp_path):
+    """SubprocVecEnv: the envs' state is in other processes, so the resumed run restarts their
+    episodes; it still continues the same model, optimisers, buffer and step count."""
+
+    def subproc_model() -> QCOMBO:
+        venv = make_joint_vec_env("sparse", seed=0, config=TINY, vec_env_cls=SubprocVecEnv)
+        return QCOMBO(
+            "MlpPolicy", venv, seed=0, learning_starts=10, buffer_size=200, policy_kwargs=SMALL_NETS["MlpPolicy"]
+        )
+
+    first = subproc_model()
+    saver = CheckpointCallback(tmp_path, 20)
+    with pytest.warns(UserWarning, match="cannot be pickled"), pytest.raises(Crash):
+        first.learn(TOTAL, callback=[saver, CrashAfterFirstCheckpoint(saver)])
+    first.get_env().close()
+    model = subproc_model()
+    resumed = resume_latest(model, tmp_path)
+    assert resumed is not None and resumed.num_timesteps == model.num_timesteps == 20
+    assert model._last_obs is None  # learn() resets the envs
+    updates_before = model._n_updates
+    with pytest.warns(UserWarning, match="cannot be pickled"):
+        learn_with_checkpoints(model, TOTAL, tmp_path, 20, resumed=resumed)
+    assert model.num_timesteps == TOTAL
+    assert model.replay_buffer.size() == TOTAL  # every transition before and after the checkpoint kept
+    assert model._n_updates == (TOTAL - 8) // 4 and updates_before == (20 - 8) // 4  # one per rollout end past 10
+    model.get_env().close()
