@@ -320,13 +320,13 @@ class MQLC(OffPolicyAlgorithm):
             next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
             next_ind_max, next_greedy = next_ind.max(dim=-1)
             target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
-            next_glo = self.global_q_target(data.next_observations)  # (B, A^N)
-            next_glo = next_glo.gather(1, joint_index(next_greedy, self.n_actions).unsqueeze(1))
+            # only the output row of a' (Eq. 10) of the 5^N-wide head: 5^N times fewer head FLOPs
+            next_glo = self.global_q_target.forward_at(data.next_observations, joint_index(next_greedy, self.n_actions))
             target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
         target_ind, target_glo = target_ind.clone(), target_glo.clone()  # usable outside inference mode
         ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
         ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
-        glo_taken = self.global_q(data.observations).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+        glo_taken = self.global_q.forward_at(data.observations, joint_index(actions, self.n_actions))  # (B, 1)
         loss_ind = F.mse_loss(ind_taken, target_ind)
         loss_glo = F.mse_loss(glo_taken, target_glo)
         weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)

@@ -80,6 +80,18 @@ class MQLCQNetwork(BasePolicy):
         out[rows, cols] = values
         return out
 
+    def forward_at(self, obs: PyTorchObs, index: th.Tensor) -> th.Tensor:
+        """``(B, 1)`` Q value of output ``index[b]`` for each sample: ``forward(obs).gather(1, index)``
+        with only those rows of the output layer (the loss needs one joint action of 5^N per sample).
+
+        :param obs: a batch of observations
+        :param index: ``(B,)`` or ``(B, 1)`` output indices
+        """
+        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
+        last = self.q_net[-1]
+        index = index.reshape(-1)
+        return ((last.weight[index] * hidden).sum(dim=-1) + last.bias[index]).unsqueeze(1)
+
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
