@@ -90,8 +90,8 @@ class DuelingDQNPolicy(DQNPolicy):
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
         return DuelingQNetwork(**net_args, dueling_arch=self.dueling_arch).to(self.device)
 
-    def _get_constructor_data(self) -> dict[str, Any]:
-        return {**super()._get_constructor_data(), "dueling_arch": self.dueling_arch}
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "dueling_arch": self.dueling_arch}
 
 
 class JointActionVecEnv(VecEnvWrapper):

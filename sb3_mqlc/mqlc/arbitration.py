@@ -19,6 +19,17 @@ ARBITRATION_MODES = ("priority", "individual", "global")
 ``global``: argmax of Q_omega over all joint actions (no priority)."""
 
 
+def check_arbitration(arbitration: str) -> str:
+    """Return ``arbitration`` if it is one of :data:`ARBITRATION_MODES`, else raise ``ValueError``.
+
+    The one check of the mode: :func:`arbitrate` and ``MQLCPolicy.arbitration`` (and through it
+    ``MQLC(arbitration=...)`` and ``MQLC.set_arbitration``) call it.
+    """
+    if arbitration not in ARBITRATION_MODES:
+        raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+    return arbitration
+
+
 class ArbitrationResult(NamedTuple):
     """What :func:`arbitrate` decided, per env in the batch.
 
@@ -71,8 +82,7 @@ def arbitrate(
     :param temperature: Boltzmann temperature; ``None`` for epsilon-greedy / greedy
     :param joint_table: ``(A^N, N)`` from :func:`joint_action_table` (built if ``None``)
     """
-    if arbitration not in ARBITRATION_MODES:
-        raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+    check_arbitration(arbitration)
     batch, n_agents, n_actions = individual_q.shape
     device = individual_q.device
     high = urgency_values > urgency_threshold

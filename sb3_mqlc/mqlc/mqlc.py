@@ -34,13 +34,71 @@ from torch.nn import functional as F
 from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
 from sb3_mqlc.common.spaces import check_joint_spaces
-from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
+from sb3_mqlc.common.urgency import urgency
 from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy
 
 SelfMQLC = TypeVar("SelfMQLC", bound="MQLC")
 
 EXPLORATION_RULES = ("epsilon", "boltzmann")
+
+ARBITRATION_SETTINGS = ("arbitration", "top_n", "urgency_threshold", "urgency_kwargs")
+"""The policy's arbitration settings, which :class:`MQLC` exposes as aliases."""
+
+
+def arbitration_policy_kwargs(
+    policy_kwargs: dict[str, Any] | None,
+    arbitration: str,
+    top_n: int,
+    urgency_threshold: float,
+    speed_variance_weight: float | None,
+    urgency_kwargs: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """``policy_kwargs`` with MQLC's arbitration arguments, which win over the same keys there.
+
+    ``speed_variance_weight`` joins ``urgency_kwargs`` (``None``: keep its value there, else
+    :class:`~sb3_mqlc.common.urgency.UrgencyConfig`'s 2.0); giving both with different values is
+    a ``ValueError`` rather than a silent choice.
+    """
+    kwargs = dict(policy_kwargs or {})
+    urgency_kwargs = {**kwargs.get("urgency_kwargs", {}), **(urgency_kwargs or {})}
+    if speed_variance_weight is not None:
+        given = urgency_kwargs.setdefault("speed_variance_weight", speed_variance_weight)
+        if given != speed_variance_weight:
+            raise ValueError(
+                f"speed_variance_weight={speed_variance_weight!r} but urgency_kwargs has "
+                f"speed_variance_weight={given!r}; give it once"
+            )
+    kwargs.update(arbitration=arbitration, top_n=top_n, urgency_threshold=urgency_threshold)
+    kwargs["urgency_kwargs"] = urgency_kwargs
+    return kwargs
+
+
+def _adopt_legacy_arbitration_settings(attributes: dict[str, Any], policy_kwargs: dict[str, Any]) -> None:
+    """Models saved before the policy owned the settings kept them as algorithm attributes: move
+    them into ``policy_kwargs`` (for one release), so that such a model loads as it was saved."""
+    legacy = {
+        name: attributes.pop(name) for name in (*ARBITRATION_SETTINGS, "speed_variance_weight") if name in attributes
+    }
+    if legacy:
+        urgency_kwargs = {
+            **legacy.pop("urgency_kwargs", {}),
+            "speed_variance_weight": legacy.pop("speed_variance_weight", 2.0),
+        }
+        policy_kwargs.update(legacy, urgency_kwargs=urgency_kwargs)
+
+
+def _policy_alias(name: str) -> property:
+    """A property of the algorithm that reads and sets ``self.policy.<name>`` (the policy validates),
+    and keeps ``policy_kwargs`` in step so that ``save`` / ``load`` rebuild the policy as it is now."""
+
+    def get(self: MQLC) -> Any:
+        return getattr(self.policy, name)
+
+    def set(self: MQLC, value: Any) -> None:
+        setattr(self.policy, name, value)
+        self.policy_kwargs[name] = getattr(self.policy, name)
+
+    return property(get, set, doc=f"Alias of ``policy.{name}`` (the policy owns it).")
 
 
 class MQLC(OffPolicyAlgorithm):
@@ -83,7 +141,8 @@ class MQLC(OffPolicyAlgorithm):
         ``"global"`` (argmax of the global Q over all joint actions)
     :param top_n: actions a low-priority agent proposes
     :param urgency_threshold: epsilon of Eq. 13 (urgency above it -> high priority)
-    :param speed_variance_weight: alpha of Eq. 14
+    :param speed_variance_weight: alpha of Eq. 14 (``None``: from ``urgency_kwargs``, else 2.0
+        as Table 3); a different value in ``urgency_kwargs`` too is a ``ValueError``
     :param urgency_kwargs: other :class:`~sb3_mqlc.common.urgency.UrgencyConfig` scales
     :param max_joint_actions: bound on the global head's size (``ValueError`` above it)
     :param stats_window_size: episodes averaged in the rollout logs
@@ -133,7 +192,7 @@ class MQLC(OffPolicyAlgorithm):
         arbitration: str = "priority",
         top_n: int = 2,
         urgency_threshold: float = 1.0,
-        speed_variance_weight: float = 2.0,
+        speed_variance_weight: float | None = None,
         urgency_kwargs: dict[str, Any] | None = None,
         max_joint_actions: int = MAX_JOINT_ACTIONS,
         stats_window_size: int = 100,
@@ -144,8 +203,6 @@ class MQLC(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
         if exploration not in EXPLORATION_RULES:
             raise ValueError(f"exploration must be one of {EXPLORATION_RULES}, got {exploration!r}")
         if reg_coef < 0:
@@ -165,7 +222,9 @@ class MQLC(OffPolicyAlgorithm):
             replay_buffer_class=replay_buffer_class or JointReplayBuffer,
             replay_buffer_kwargs=replay_buffer_kwargs,
             optimize_memory_usage=optimize_memory_usage,
-            policy_kwargs=policy_kwargs,
+            policy_kwargs=arbitration_policy_kwargs(
+                policy_kwargs, arbitration, top_n, urgency_threshold, speed_variance_weight, urgency_kwargs
+            ),
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
@@ -191,38 +250,19 @@ class MQLC(OffPolicyAlgorithm):
         self.max_grad_norm = max_grad_norm
         self.reg_coef = float(reg_coef)
         self.agent_weights = agent_weights
-        self.arbitration = arbitration
-        self.top_n = int(top_n)
-        self.urgency_threshold = float(urgency_threshold)
-        self.speed_variance_weight = float(speed_variance_weight)
-        self.urgency_kwargs = dict(urgency_kwargs or {})
+        self.policy_kwargs["max_joint_actions"] = self.max_joint_actions
         self._n_calls = 0
         self.exploration_rate = 0.0  # epsilon, or the Boltzmann temperature
         if _init_setup_model:
             self._setup_model()
 
     # --- setup -----------------------------------------------------------------------------------
-    def _policy_arbitration_kwargs(self) -> dict[str, Any]:
-        return dict(
-            arbitration=self.arbitration,
-            top_n=self.top_n,
-            urgency_threshold=self.urgency_threshold,
-            urgency_kwargs={**self.urgency_kwargs, "speed_variance_weight": self.speed_variance_weight},
-            max_joint_actions=self.max_joint_actions,
-        )
-
     def _setup_model(self) -> None:
         self.n_agents, self.n_actions = check_joint_spaces(
             self.observation_space, self.action_space, self.max_joint_actions
         )
-        UrgencyConfig(**self._policy_arbitration_kwargs()["urgency_kwargs"])  # validate early
-        user_policy_kwargs = self.policy_kwargs
-        # the algorithm's arbitration settings win over policy_kwargs; policy_kwargs stay as given
-        self.policy_kwargs = {**user_policy_kwargs, **self._policy_arbitration_kwargs()}
-        try:
-            super()._setup_model()
-        finally:
-            self.policy_kwargs = user_policy_kwargs
+        _adopt_legacy_arbitration_settings(self.__dict__, self.policy_kwargs)
+        super()._setup_model()
         self._create_aliases()
         self.batch_norm_stats = get_parameters_by_name(self.individual_q, ["running_"])
         self.batch_norm_stats_target = get_parameters_by_name(self.individual_q_target, ["running_"])
@@ -256,6 +296,17 @@ class MQLC(OffPolicyAlgorithm):
                     f"agent_weights must be a float or {self.n_agents} floats (one per agent), got {weights!r}"
                 )
         return th.as_tensor(values, dtype=th.float32, device=self.device)
+
+    # the policy owns the arbitration settings; the algorithm reads and sets them through it
+    arbitration = _policy_alias("arbitration")
+    top_n = _policy_alias("top_n")
+    urgency_threshold = _policy_alias("urgency_threshold")
+    urgency_kwargs = _policy_alias("urgency_kwargs")
+
+    @property
+    def speed_variance_weight(self) -> float:
+        """alpha of Eq. 14, as the policy's urgency config holds it."""
+        return self.policy.urgency_config.speed_variance_weight
 
     def _create_aliases(self) -> None:
         self.individual_q = self.policy.individual_q
@@ -379,9 +430,7 @@ class MQLC(OffPolicyAlgorithm):
 
     def set_arbitration(self, arbitration: str) -> None:
         """Switch the arbitration mode of a trained model (e.g. to evaluate an ablation)."""
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        self.arbitration = self.policy.arbitration = arbitration
+        self.arbitration = arbitration
 
     def _excluded_save_params(self) -> list[str]:
         return [

@@ -23,7 +23,7 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table,
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
+from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
 
 
 class MQLCQNetwork(BasePolicy):
@@ -146,10 +146,6 @@ class MQLCPolicy(BasePolicy):
             optimizer_kwargs=optimizer_kwargs,
             normalize_images=normalize_images,
         )
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        if not 1 <= int(top_n) <= self.n_actions:
-            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {top_n!r}")
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
@@ -159,10 +155,9 @@ class MQLCPolicy(BasePolicy):
             else dict(self.features_extractor_kwargs)
         )
         self.arbitration = arbitration
-        self.top_n = int(top_n)
+        self.top_n = top_n
         self.urgency_threshold = float(urgency_threshold)
-        self.urgency_kwargs = dict(urgency_kwargs or {})
-        self.urgency_config = UrgencyConfig(**self.urgency_kwargs)
+        self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
         # exploration state, set by the algorithm (used only when deterministic=False)
         self.exploration_rate = 0.0
@@ -175,6 +170,38 @@ class MQLCPolicy(BasePolicy):
         self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
         self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
         self._build(lr_schedule)
+
+    # --- arbitration settings (owned here; MQLC exposes them as aliases) ---------------------
+    @property
+    def arbitration(self) -> str:
+        """``"priority" | "individual" | "global"`` (see :func:`arbitrate`); checked when set."""
+        return self._arbitration
+
+    @arbitration.setter
+    def arbitration(self, value: str) -> None:
+        self._arbitration = check_arbitration(value)
+
+    @property
+    def top_n(self) -> int:
+        """Proposals of a low-priority agent, in ``[1, n_actions]``; checked when set."""
+        return self._top_n
+
+    @top_n.setter
+    def top_n(self, value: int) -> None:
+        if not 1 <= int(value) <= self.n_actions:
+            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {value!r}")
+        self._top_n = int(value)
+
+    @property
+    def urgency_kwargs(self) -> dict[str, Any]:
+        """The :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields given; setting them rebuilds
+        :attr:`urgency_config` (and so validates them)."""
+        return dict(self._urgency_kwargs)
+
+    @urgency_kwargs.setter
+    def urgency_kwargs(self, value: dict[str, Any]) -> None:
+        self.urgency_config = UrgencyConfig(**value)
+        self._urgency_kwargs = dict(value)
 
     # --- networks --------------------------------------------------------------------------------
     def _build(self, lr_schedule: Schedule) -> None:

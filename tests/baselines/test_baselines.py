@@ -12,6 +12,7 @@ from sb3_mqlc.baselines import (
     ArgmaxActionVecEnv,
     ArgmaxDDPG,
     DoubleDQN,
+    DuelingDQNPolicy,
     DuelingQNetwork,
     JointActionVecEnv,
     RandomAgent,
@@ -80,6 +81,19 @@ def test_dueling_network_is_bgap_architecture_and_mean_advantage_zero():
     hidden = q.q_net(obs)
     values = q(obs)
     assert th.allclose(values.mean(dim=1, keepdim=True), q.value_head(hidden), atol=1e-5)
+
+
+def test_dueling_policy_save_load_keeps_a_non_default_dueling_arch(tmp_path):
+    # regression: the SB3 hook is _get_constructor_parameters; under another name dueling_arch was
+    # not saved and DuelingDQNPolicy.load rebuilt B-GAP's sizes (state_dict size mismatch)
+    arch = {"base": [16, 8], "value": [4], "advantage": [6]}
+    model = D3QN("DuelingMlpPolicy", JointActionVecEnv(_venv()), buffer_size=100, policy_kwargs={"dueling_arch": arch})
+    model.policy.save(tmp_path / "policy.pt")
+    loaded = DuelingDQNPolicy.load(tmp_path / "policy.pt", device="cpu")
+    assert loaded.q_net.dueling_arch == arch
+    obs = th.as_tensor(np.random.default_rng(0).uniform(-1, 1, size=(3, 50)), dtype=th.float32)
+    with th.no_grad():
+        assert th.equal(loaded.q_net(obs), model.policy.q_net(obs))
 
 
 def test_joint_action_vec_env_decodes_the_joint_index():

@@ -159,6 +159,31 @@ def test_defaults_from_table_3():
     assert model.global_q.q_net[-1].out_features == 125 and model.individual_q.q_net[-1].in_features == 520
 
 
+def test_urgency_kwargs_alpha_is_kept_and_a_conflict_is_an_error():
+    # regression: the top-level default (2.0) used to override urgency_kwargs' alpha silently
+    env = SpacesEnv(joint_box(2), spaces.MultiDiscrete([5, 5]))
+    model = MQLC("MlpPolicy", env, urgency_kwargs={"speed_variance_weight": 3.0}, **small("MlpPolicy"))
+    assert model.speed_variance_weight == 3.0 and model.policy.urgency_config.speed_variance_weight == 3.0
+    assert MQLC("MlpPolicy", env, speed_variance_weight=0.5, **small("MlpPolicy")).speed_variance_weight == 0.5
+    with pytest.raises(ValueError, match="speed_variance_weight=5.0 but urgency_kwargs has speed_variance_weight=3.0"):
+        MQLC("MlpPolicy", env, speed_variance_weight=5.0, urgency_kwargs={"speed_variance_weight": 3.0})
+
+
+def test_policy_owns_arbitration_settings_and_the_algorithm_aliases_them(tiny_env, tmp_path):
+    model = MQLC("MlpPolicy", tiny_env, arbitration="global", top_n=3, urgency_threshold=0.5, **small("MlpPolicy"))
+    assert (model.policy.arbitration, model.policy.top_n, model.policy.urgency_threshold) == ("global", 3, 0.5)
+    model.top_n, model.urgency_threshold = 1, 2.0
+    assert (model.policy.top_n, model.policy.urgency_threshold) == (1, 2.0)
+    with pytest.raises(ValueError, match=r"top_n must be in \[1, 5\], got 9"):
+        model.top_n = 9
+    with pytest.raises(ValueError, match="arbitration must be one of"):
+        model.set_arbitration("vote")
+    model.set_arbitration("individual")
+    model.save(tmp_path / "m")
+    loaded = MQLC.load(tmp_path / "m", device="cpu")
+    assert (loaded.arbitration, loaded.top_n, loaded.urgency_threshold) == ("individual", 1, 2.0)
+
+
 def test_env_id_string():
     model = MQLC("MlpPolicy", "MultiAgentHighway-v0", device="cpu", **small("MlpPolicy"))
     assert model.n_agents == 3 and model.env.num_envs == 1
