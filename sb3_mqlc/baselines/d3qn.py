@@ -27,7 +27,8 @@ from torch import nn
 
 from sb3_mqlc.baselines.double_dqn import DoubleDQN
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS
-from sb3_mqlc.envs.wrappers import _joint_spaces
+from sb3_mqlc.common.joint_actions import joint_tuple, n_joint_actions
+from sb3_mqlc.common.spaces import check_joint_spaces, flat_space
 
 BGAP_DUELING_ARCH: dict[str, list[int]] = {"base": [256, 128], "value": [128], "advantage": [128]}
 """B-GAP's dueling network: shared base, then the value and the advantage streams."""
@@ -103,15 +104,18 @@ class JointActionVecEnv(VecEnvWrapper):
     """
 
     def __init__(self, venv: VecEnv) -> None:
-        self.n_agents, self.n_actions = _joint_spaces(venv.observation_space, venv.action_space)
-        box = venv.observation_space
-        flat = spaces.Box(low=box.low.ravel(), high=box.high.ravel(), dtype=box.dtype)
-        super().__init__(venv, observation_space=flat, action_space=spaces.Discrete(self.n_actions**self.n_agents))
-        self._powers = self.n_actions ** np.arange(self.n_agents)
+        self.n_agents, self.n_actions = check_joint_spaces(
+            venv.observation_space, venv.action_space, None, "JointActionVecEnv"
+        )
+        super().__init__(
+            venv,
+            observation_space=flat_space(venv.observation_space),  # type: ignore[arg-type]  # checked above
+            action_space=spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions)),
+        )
 
     def decode(self, index: np.ndarray) -> np.ndarray:
-        """Joint indices ``(...)`` -> per-agent actions ``(..., N)``."""
-        return (np.asarray(index, dtype=np.int64)[..., None] // self._powers) % self.n_actions
+        """Joint indices ``(...)`` -> per-agent actions ``(..., N)`` (:func:`joint_tuple`)."""
+        return joint_tuple(index, self.n_agents, self.n_actions)
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
@@ -147,8 +151,7 @@ class D3QN(DoubleDQN):
         batch = obs.shape[: obs.ndim - 3]
         flat = obs.reshape(-1, int(np.prod(obs.shape[-3:])))
         index, _ = self.predict(flat, deterministic=deterministic)
-        actions = (np.asarray(index)[..., None] // n_actions ** np.arange(n_agents)) % n_actions
-        return actions.reshape(*batch, n_agents)
+        return joint_tuple(index, n_agents, n_actions).reshape(*batch, n_agents)
 
 
 def _joint_model_shape(model: D3QN) -> tuple[int, int]:

@@ -22,6 +22,7 @@ origin of the graph and read the others' relative positions (:func:`relative_pos
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -64,9 +65,6 @@ class ObservationLayout:
     def features_count(self) -> int:
         return len(self.features)
 
-    def index(self, name: str) -> int:
-        return self.features.index(name)
-
     def ranges(self) -> dict[str, tuple[float, float]]:
         """Normalisation range [m or m/s] of every normalised feature."""
         out = {"x": X_RANGE, "y": y_range(self.lanes_count), "vx": V_RANGE, "vy": V_RANGE}
@@ -74,29 +72,18 @@ class ObservationLayout:
             out["pred_x"], out["pred_y"] = out["x"], out["y"]
         return out
 
-    @classmethod
-    def from_shape(cls, shape: tuple[int, ...], lanes_count: int = 6) -> ObservationLayout:
-        """Infer the layout from an observation shape ``(..., V, F)`` with F in {5, 7}."""
-        v, f = int(shape[-2]), int(shape[-1])
-        if f not in (len(BASE_FEATURES), len(BASE_FEATURES) + len(INTENTION_FEATURES)):
-            raise ValueError(
-                f"observation has {f} features per vehicle; the MultiAgentHighway layout has 5 "
-                f"{BASE_FEATURES} or 7 (with {INTENTION_FEATURES})"
-            )
-        return cls(vehicles_count=v, lanes_count=lanes_count, intention=f == 7)
-
 
 def normalize(value: np.ndarray, low: float, high: float) -> np.ndarray:
     """Map ``value`` from [low, high] to [-1, 1] (highway-env's ``lmap``), without clipping."""
     return -1.0 + (value - low) * 2.0 / (high - low)
 
 
-def denormalize(value, low: float, high: float):
+def denormalize(value: Any, low: float, high: float) -> Any:
     """Inverse of :func:`normalize`; works on NumPy arrays and torch tensors alike."""
     return low + (value + 1.0) * (high - low) / 2.0
 
 
-def relative_positions(obs):
+def relative_positions(obs: Any) -> Any:
     """Normalised (x, y) of every row relative to the ego, the ego at (0, 0).
 
     :param obs: ``(..., V, F)`` observations (NumPy or torch)
@@ -104,33 +91,4 @@ def relative_positions(obs):
     """
     pos = obs[..., 1:3] * 1.0
     pos[..., 0, :] = 0.0
-    return pos
-
-
-def absolute_speeds(obs):
-    """Longitudinal speed [m/s] of every row: the ego's own plus its relative ``vx`` for the others.
-
-    :param obs: ``(..., V, F)`` normalised observations (NumPy or torch)
-    :return: ``(..., V)``; absent rows are 0
-    """
-    vx = denormalize(obs[..., 3], *V_RANGE) - denormalize(0.0, *V_RANGE)  # relative map is linear
-    ego = vx[..., :1]
-    speeds = vx * 1.0
-    speeds[..., 1:] = vx[..., 1:] + ego
-    return speeds * obs[..., 0]
-
-
-def relative_positions_metres(obs, lanes_count: int = 6):
-    """(x, y) of every row relative to the ego in metres, the ego at (0, 0).
-
-    The relative ranges are symmetric about 0, so the map from [-1, 1] is a plain scaling.
-
-    :param obs: ``(..., V, F)`` normalised observations (NumPy or torch)
-    :param lanes_count: lanes of the road, which sets the ``y`` range
-    :return: ``(..., V, 2)``; absent rows stay 0
-    """
-    pos = relative_positions(obs)
-    pos[..., 0] = pos[..., 0] * (X_RANGE[1] - X_RANGE[0]) / 2.0
-    y_low, y_high = y_range(lanes_count)
-    pos[..., 1] = pos[..., 1] * (y_high - y_low) / 2.0
     return pos

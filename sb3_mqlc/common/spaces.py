@@ -1,4 +1,4 @@
-"""Validation of a multi-agent env's spaces, shared by every algorithm of the package."""
+"""Validation of a multi-agent env's spaces, shared by every algorithm and adapter of the package."""
 
 from __future__ import annotations
 
@@ -9,37 +9,60 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, n_joint_actions
 
 
 def check_joint_spaces(
-    observation_space: spaces.Space, action_space: spaces.Space, max_joint_actions: int = MAX_JOINT_ACTIONS
+    observation_space: spaces.Space,
+    action_space: spaces.Space,
+    max_joint_actions: int | None = MAX_JOINT_ACTIONS,
+    user: str = "MQLC",
 ) -> tuple[int, int]:
-    """Validate a multi-agent env's spaces for MQLC and return ``(n_agents, n_actions)``.
+    """Validate a multi-agent env's spaces and return ``(n_agents, n_actions)``.
 
+    The one validator of the ``Box(N, V, F)`` / ``MultiDiscrete([A] * N)`` contract: MQLC, its
+    policy, :class:`~sb3_mqlc.envs.wrappers.AgentVecEnv`, the ``JointAction*`` adapters and D3QN
+    all call it, so the same bad env gives the same error everywhere.
+
+    :param observation_space: the joint observation space
+    :param action_space: the joint action space
+    :param max_joint_actions: bound on ``A**N`` (the global Q head's size); ``None``: no bound
+    :param user: who needs the spaces, named in the messages
     :raises TypeError: the action space is not ``MultiDiscrete`` or the observation not a ``Box``
     :raises ValueError: unequal or multi-dimensional action sizes, an observation that is not
-        ``(N, V, F)`` with the same N, or a global head above ``max_joint_actions``
+        ``(N, V, F)`` with the same N, or ``A**N`` above ``max_joint_actions``
     """
     if not isinstance(action_space, spaces.MultiDiscrete):
         raise TypeError(
-            f"MQLC needs a MultiDiscrete([n] * N) action space (one discrete action per agent), got {action_space}"
+            f"{user} needs a MultiDiscrete([n] * N) action space (one discrete action per agent), got {action_space}"
         )
     nvec = np.asarray(action_space.nvec)
     if nvec.ndim != 1 or len(np.unique(nvec)) != 1:
         raise ValueError(
-            "MQLC needs every agent to have the same number of actions, MultiDiscrete([n] * N); "
+            f"{user} needs every agent to have the same number of actions, MultiDiscrete([n] * N); "
             f"got nvec={nvec.tolist()}"
         )
     if not isinstance(observation_space, spaces.Box):
-        raise TypeError(f"MQLC needs a Box(N, V, F) observation space, got {observation_space}")
+        raise TypeError(f"{user} needs a Box(N, V, F) observation space, got {observation_space}")
     n_agents, n_actions = int(nvec.shape[0]), int(nvec[0])
     if len(observation_space.shape) != 3 or observation_space.shape[0] != n_agents:
         raise ValueError(
-            f"MQLC needs a Box(N, V, F) observation with N = {n_agents} (the number of agents in the action "
+            f"{user} needs a Box(N, V, F) observation with N = {n_agents} (the number of agents in the action "
             f"space), got shape {observation_space.shape}"
         )
     size = n_joint_actions(n_agents, n_actions)
-    if size > max_joint_actions:
+    if max_joint_actions is not None and size > max_joint_actions:
         raise ValueError(
             f"the global Q head would have {n_actions}^{n_agents} = {size} outputs, above the bound "
             f"max_joint_actions={max_joint_actions} (e.g. at most 6 agents with 5 actions); "
             "use fewer agents or raise max_joint_actions"
         )
     return n_agents, n_actions
+
+
+def agent_space(observation_space: spaces.Box) -> spaces.Box:
+    """One agent's ``Box(V, F)`` out of the joint ``Box(N, V, F)`` (agent 0's bounds)."""
+    low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
+    return spaces.Box(low=low[0], high=high[0], dtype=observation_space.dtype)  # type: ignore[arg-type]
+
+
+def flat_space(observation_space: spaces.Box) -> spaces.Box:
+    """The joint ``Box(N, V, F)`` flattened to ``Box(N * V * F)`` (a centralised agent's state)."""
+    low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
+    return spaces.Box(low=low.ravel(), high=high.ravel(), dtype=observation_space.dtype)  # type: ignore[arg-type]

@@ -91,7 +91,7 @@ def urgency_terms(obs, config: UrgencyConfig | None = None) -> dict:
         out = urgency_terms(th.as_tensor(np.asarray(obs, dtype=np.float32)), config)
         return {key: value.numpy() for key, value in out.items()}
     # a few fused torch ops (this runs in every predict, three times): speeds and positions as in
-    # obs_layout.absolute_speeds / relative_positions_metres, the ego's row masked by `neighbour`
+    # metres and m/s from obs_layout's ranges (relative ones scale about 0), the ego's row masked by `neighbour`
     vehicles = obs.shape[-2]
     neighbour, half = layout_constants(vehicles, config.lanes_count, obs.dtype, obs.device)
     present = (obs[..., 0] > 0.5).to(obs.dtype)

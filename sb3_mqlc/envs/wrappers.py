@@ -18,20 +18,8 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from sb3_mqlc.common.joint_actions import joint_tuple
-
-
-def _joint_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> tuple[int, int]:
-    """(N, actions per agent) of a joint env; ``TypeError`` if the spaces are not the highway's."""
-    if not isinstance(action_space, spaces.MultiDiscrete) or action_space.nvec.ndim != 1:
-        raise TypeError(f"expected a MultiDiscrete joint action space, got {action_space}")
-    if len(set(action_space.nvec.tolist())) != 1:
-        raise TypeError(f"every agent must have the same number of actions, got {action_space.nvec}")
-    if not isinstance(observation_space, spaces.Box) or observation_space.shape[0] != len(action_space.nvec):
-        raise TypeError(
-            f"expected a Box(N, V, F) observation with N = {len(action_space.nvec)}, got {observation_space}"
-        )
-    return len(action_space.nvec), int(action_space.nvec[0])
+from sb3_mqlc.common.joint_actions import joint_tuple, n_joint_actions
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces, flat_space
 
 
 class AgentVecEnv(VecEnv):
@@ -49,11 +37,13 @@ class AgentVecEnv(VecEnv):
 
     def __init__(self, venv: VecEnv) -> None:
         self.venv = venv
-        self.n_agents, n_actions = _joint_spaces(venv.observation_space, venv.action_space)
-        box = venv.observation_space
-        agent_obs = spaces.Box(low=box.low[0], high=box.high[0], dtype=box.dtype)
+        self.n_agents, n_actions = check_joint_spaces(venv.observation_space, venv.action_space, None, "AgentVecEnv")
         self.n_joint_envs = venv.num_envs
-        super().__init__(venv.num_envs * self.n_agents, agent_obs, spaces.Discrete(n_actions))
+        super().__init__(
+            venv.num_envs * self.n_agents,
+            agent_space(venv.observation_space),  # type: ignore[arg-type]  # a Box, checked above
+            spaces.Discrete(n_actions),
+        )
         self._actions: np.ndarray | None = None
 
     def _split_obs(self, obs: np.ndarray) -> np.ndarray:
@@ -136,10 +126,11 @@ class JointActionWrapper(gym.Wrapper):
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
-        self.n_agents, self.n_actions = _joint_spaces(env.observation_space, env.action_space)
-        box = env.observation_space
-        self.observation_space = spaces.Box(low=box.low.ravel(), high=box.high.ravel(), dtype=box.dtype)
-        self.action_space = spaces.Discrete(self.n_actions**self.n_agents)
+        self.n_agents, self.n_actions = check_joint_spaces(
+            env.observation_space, env.action_space, None, "JointActionWrapper"
+        )
+        self.observation_space = flat_space(env.observation_space)  # type: ignore[arg-type]  # checked above
+        self.action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
 
     def reset(self, **kwargs) -> tuple[np.ndarray, dict]:
         obs, info = self.env.reset(**kwargs)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
@@ -20,7 +19,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
-from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
 from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
@@ -165,8 +164,7 @@ class MQLCPolicy(BasePolicy):
         self.last_arbitration: ArbitrationResult | None = None
         self.last_urgency: th.Tensor | None = None
 
-        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.agent_observation_space = agent_space(observation_space)
         self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
         self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
         self._build(lr_schedule)

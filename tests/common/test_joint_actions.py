@@ -32,3 +32,18 @@ def test_table_rows_decode_their_index():
     assert table.shape == (25, 2)
     assert th.equal(joint_index(table), th.arange(25))
     assert table[7].tolist() == [2, 1]
+
+
+def test_d3qn_and_the_adapters_decode_with_joint_tuple():
+    from sb3_mqlc.baselines import make_d3qn
+    from sb3_mqlc.envs import make_joint_vec_env
+    from sb3_mqlc.envs.wrappers import JointActionWrapper
+    from tests.conftest import TINY
+
+    model = make_d3qn(make_joint_vec_env("sparse", n_envs=1, seed=0, config=dict(TINY)), buffer_size=100)
+    obs = np.random.default_rng(0).uniform(-1, 1, size=(3, 2, 5, 5)).astype(np.float32)
+    index, _ = model.predict(obs.reshape(3, -1), deterministic=True)
+    assert np.array_equal(model.predict_joint_action(obs), joint_tuple(index, 2))
+    assert np.array_equal(model.get_env().decode(index), joint_tuple(index, 2))
+    wrapper = JointActionWrapper(model.get_env().venv.envs[0])
+    assert wrapper.action_space.n == 25
