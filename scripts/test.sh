@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Set up (scripts/setup.sh), start a loopback PostgreSQL for the shared-study test, lint, run the tests.
+# Set up (scripts/setup.sh), start a loopback PostgreSQL for the shared-study test, lint, format and
+# type checks, run the tests.
 # Extra arguments go to pytest, e.g. `bash scripts/test.sh -m slow`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,4 +15,5 @@ else
 fi
 .venv/bin/ruff check .
 .venv/bin/ruff format --check .
+.venv/bin/mypy  # the package, settings in pyproject.toml [tool.mypy]
 .venv/bin/python -m pytest "$@"

@@ -20,6 +20,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
+from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
@@ -68,7 +69,7 @@ class DuelingQNetwork(QNetwork):
         self.value_head = nn.Sequential(*create_mlp(base[-1], 1, arch["value"], activation_fn))
         self.advantage_head = nn.Sequential(*create_mlp(base[-1], n_actions, arch["advantage"], activation_fn))
 
-    def forward(self, obs: th.Tensor) -> th.Tensor:
+    def forward(self, obs: PyTorchObs) -> th.Tensor:
         hidden = self.q_net(self.extract_features(obs, self.features_extractor))
         value, advantage = self.value_head(hidden), self.advantage_head(hidden)
         return value + advantage - advantage.mean(dim=1, keepdim=True)
@@ -118,8 +119,7 @@ class JointActionVecEnv(VecEnvWrapper):
         return joint_tuple(index, self.n_agents, self.n_actions)
 
     def reset(self) -> np.ndarray:
-        obs = self.venv.reset()
-        return obs.reshape(self.num_envs, -1)
+        return np.asarray(self.venv.reset()).reshape(self.num_envs, -1)
 
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(self.decode(np.asarray(actions).reshape(self.num_envs)))
@@ -129,7 +129,7 @@ class JointActionVecEnv(VecEnvWrapper):
         for info in infos:
             if "terminal_observation" in info:
                 info["terminal_observation"] = np.asarray(info["terminal_observation"]).ravel()
-        return obs.reshape(self.num_envs, -1), rewards, dones, infos
+        return np.asarray(obs).reshape(self.num_envs, -1), rewards, dones, infos
 
 
 class D3QN(DoubleDQN):
@@ -143,6 +143,7 @@ class D3QN(DoubleDQN):
         **DoubleDQN.policy_aliases,
         "DuelingMlpPolicy": DuelingDQNPolicy,
     }
+    n_agents: int  # N of the joint env, set by make_d3qn (saved with the model)
 
     def predict_joint_action(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """``(N,)`` actions for one joint observation ``(N, V, F)`` (``(B, N)`` for a batch)."""
@@ -159,7 +160,8 @@ def _joint_model_shape(model: D3QN) -> tuple[int, int]:
     n_agents = int(getattr(model, "n_agents", 0))
     if n_agents < 1:
         raise ValueError("this D3QN was not built on the joint state (n_agents unknown); use predict()")
-    n_actions = round(model.action_space.n ** (1.0 / n_agents))
+    assert isinstance(model.action_space, spaces.Discrete)
+    n_actions = round(int(model.action_space.n) ** (1.0 / n_agents))
     return n_agents, n_actions
 
 

@@ -16,7 +16,7 @@ from gymnasium import spaces
 from stable_baselines3 import DDPG
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from sb3_mqlc.envs.wrappers import AgentVecEnv
 
@@ -51,10 +51,10 @@ class ArgmaxActionVecEnv(VecEnvWrapper):
     def __init__(self, venv: VecEnv) -> None:
         if not isinstance(venv.action_space, spaces.Discrete):
             raise TypeError(f"ArgmaxActionVecEnv needs Discrete actions, got {venv.action_space}")
-        n = int(venv.action_space.n)
-        super().__init__(venv, action_space=spaces.Box(-1.0, 1.0, (n,), dtype=np.float32))
+        self.n_actions = int(venv.action_space.n)
+        super().__init__(venv, action_space=spaces.Box(-1.0, 1.0, (self.n_actions,), dtype=np.float32))
 
-    def reset(self) -> np.ndarray:
+    def reset(self) -> VecEnvObs:
         return self.venv.reset()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -84,6 +84,6 @@ def make_ddpg(
     with :data:`DDPG_KWARGS` and Gaussian action noise of sigma :data:`NOISE_SIGMA`."""
     kwargs = {**DDPG_KWARGS, **overrides}
     venv = ArgmaxActionVecEnv(AgentVecEnv(joint_venv))
-    n = venv.action_space.shape[0]
+    n = venv.n_actions
     kwargs.setdefault("action_noise", NormalActionNoise(np.zeros(n), NOISE_SIGMA * np.ones(n)))
     return (model_class or ArgmaxDDPG)("MlpPolicy", venv, seed=seed, verbose=verbose, **kwargs)

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
@@ -74,8 +75,8 @@ class DDPGMBE(ArgmaxDDPG):
 
     def _setup_model(self) -> None:
         super()._setup_model()
-        obs_dim = int(np.prod(self.observation_space.shape))
-        self.dynamics = DynamicsModel(obs_dim, int(self.action_space.shape[0]), self.model_hidden).to(self.device)
+        obs_dim, n_actions = spaces.flatdim(self.observation_space), spaces.flatdim(self.action_space)
+        self.dynamics = DynamicsModel(obs_dim, n_actions, self.model_hidden).to(self.device)
         self.dynamics_optimizer = th.optim.Adam(self.dynamics.parameters(), lr=self.model_learning_rate)
 
     def _excluded_save_params(self) -> list[str]:
@@ -126,6 +127,7 @@ class DDPGMBE(ArgmaxDDPG):
                 target = data.rewards + (1 - data.dones) * self.gamma * self.expanded_target(data.next_observations)
             current = self.critic(data.observations, data.actions)
             critic_loss = sum(F.mse_loss(q, target) for q in current)
+            assert isinstance(critic_loss, th.Tensor)  # for the type checker, as SB3's TD3
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
@@ -152,4 +154,6 @@ class DDPGMBE(ArgmaxDDPG):
 
 def make_ddpg_mbe(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> DDPGMBE:
     """:class:`DDPGMBE` over ``ArgmaxActionVecEnv(AgentVecEnv(joint_venv))`` with DDPG's settings, H = 2."""
-    return make_ddpg(joint_venv, seed=seed, verbose=verbose, model_class=DDPGMBE, **overrides)
+    model = make_ddpg(joint_venv, seed=seed, verbose=verbose, model_class=DDPGMBE, **overrides)
+    assert isinstance(model, DDPGMBE)
+    return model

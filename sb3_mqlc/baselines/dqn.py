@@ -43,5 +43,8 @@ def make_dqn(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: A
 
 def learn_joint_steps(model: DQN, joint_steps: int, **learn_kwargs: Any) -> DQN:
     """``model.learn`` for ``joint_steps`` joint env steps (``joint_steps * N`` agent-steps)."""
-    n_agents = model.get_env().n_agents
+    env = model.get_env()
+    if not isinstance(env, AgentVecEnv):
+        raise TypeError(f"learn_joint_steps needs a model on an AgentVecEnv (make_dqn), got {type(env).__name__}")
+    n_agents = env.n_agents
     return model.learn(total_timesteps=joint_steps * n_agents, **learn_kwargs)

@@ -107,7 +107,9 @@ class JointReplayBuffer(ReplayBuffer):
                 out[env_idx] = np.asarray(values, dtype=np.float32).reshape(self.n_agents)
         return out
 
-    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> JointReplayBufferSamples:
+    def _get_samples(  # type: ignore[override]  # a NamedTuple of its own: SB3's fields plus agent_rewards
+        self, batch_inds: np.ndarray, env: VecNormalize | None = None
+    ) -> JointReplayBufferSamples:
         # SB3's global NumPy RNG, seeded by set_random_seed, as in ReplayBuffer._get_samples
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))  # noqa: NPY002
         if self.optimize_memory_usage:
@@ -121,7 +123,7 @@ class JointReplayBuffer(ReplayBuffer):
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
-        tensors = tuple(map(self.to_torch, data))
+        o, a, o2, d, r = map(self.to_torch, data)
         return JointReplayBufferSamples(
-            *tensors, discounts=None, agent_rewards=self.to_torch(self.agent_rewards[batch_inds, env_indices])
+            o, a, o2, d, r, None, self.to_torch(self.agent_rewards[batch_inds, env_indices])
         )

@@ -59,10 +59,10 @@ def check_joint_spaces(
 def agent_space(observation_space: spaces.Box) -> spaces.Box:
     """One agent's ``Box(V, F)`` out of the joint ``Box(N, V, F)`` (agent 0's bounds)."""
     low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-    return spaces.Box(low=low[0], high=high[0], dtype=observation_space.dtype)  # type: ignore[arg-type]
+    return spaces.Box(low=low[0], high=high[0], dtype=observation_space.dtype)
 
 
 def flat_space(observation_space: spaces.Box) -> spaces.Box:
     """The joint ``Box(N, V, F)`` flattened to ``Box(N * V * F)`` (a centralised agent's state)."""
     low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-    return spaces.Box(low=low.ravel(), high=high.ravel(), dtype=observation_space.dtype)  # type: ignore[arg-type]
+    return spaces.Box(low=low.ravel(), high=high.ravel(), dtype=observation_space.dtype)

@@ -146,7 +146,7 @@ class HOriExtractor(BaseFeaturesExtractor):
             raise ValueError("HOriExtractor needs at least one layer in net_arch")
         super().__init__(observation_space, int(net_arch[-1]))
         layers: list[nn.Module] = [nn.Flatten()]
-        size = int(np.prod(observation_space.shape))
+        size = int(np.prod(_check_space(observation_space)))
         for width in net_arch:
             layers += [nn.Linear(size, int(width)), nn.ReLU()]
             size = int(width)

@@ -124,7 +124,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def define_spaces(self) -> None:
         super().define_spaces()
-        self.stock_observation_type = self.observation_type
+        self.stock_observation_type = self.observation_type  # type: ignore[has-type]  # set by highway-env
         if self.config["intention"] is None:
             self.observation_type = MultiAgentKinematicsObservation(self, self.layout, self.config["see_behind"])
         else:  # pred_x, pred_y from a trajectory predictor (sb3_mqlc.intent, docs/intention.md)

@@ -39,6 +39,7 @@ class AgentVecEnv(VecEnv):
         self.venv = venv
         self.n_agents, n_actions = check_joint_spaces(venv.observation_space, venv.action_space, None, "AgentVecEnv")
         self.n_joint_envs = venv.num_envs
+        self.agent_shape: tuple[int, ...] = tuple(venv.observation_space.shape[1:])  # type: ignore[index]  # a Box
         super().__init__(
             venv.num_envs * self.n_agents,
             agent_space(venv.observation_space),  # type: ignore[arg-type]  # a Box, checked above
@@ -46,8 +47,8 @@ class AgentVecEnv(VecEnv):
         )
         self._actions: np.ndarray | None = None
 
-    def _split_obs(self, obs: np.ndarray) -> np.ndarray:
-        return obs.reshape((self.num_envs, *self.observation_space.shape))
+    def _split_obs(self, obs: Any) -> np.ndarray:
+        return np.asarray(obs).reshape((self.num_envs, *self.agent_shape))
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
@@ -82,13 +83,13 @@ class AgentVecEnv(VecEnv):
         self.venv.close()
 
     def seed(self, seed: int | None = None) -> list[int | None]:
-        return self.venv.seed(seed)
+        return list(self.venv.seed(seed))
 
     def set_options(self, options: list[dict] | dict | None = None) -> None:
         self.venv.set_options(options)
 
     def get_images(self) -> list[np.ndarray | None]:
-        return self.venv.get_images()
+        return list(self.venv.get_images())
 
     def render(self, mode: str | None = None) -> np.ndarray | None:
         return self.venv.render(mode)
@@ -136,9 +137,11 @@ class JointActionWrapper(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         return obs.ravel(), info
 
-    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
-        if not 0 <= int(action) < self.action_space.n:
-            raise ValueError(f"joint action must lie in [0, {self.action_space.n}), got {action!r}")
+    def step(self, action: int) -> tuple[np.ndarray, Any, bool, bool, dict]:
+        if not 0 <= int(action) < n_joint_actions(self.n_agents, self.n_actions):
+            raise ValueError(
+                f"joint action must lie in [0, {n_joint_actions(self.n_agents, self.n_actions)}), got {action!r}"
+            )
         joint = joint_tuple(int(action), self.n_agents, self.n_actions)
         obs, reward, terminated, truncated, info = self.env.step(joint)
         return obs.ravel(), reward, terminated, truncated, info

@@ -47,7 +47,7 @@ class AlgoSpec:
 
     build: Callable[[VecEnv, int, dict[str, Any]], Any]
     agent_steps_per_joint_step: bool
-    model_class: type
+    model_class: type[Any]
     env_config: dict[str, Any] = field(default_factory=dict)
     trainable: bool = True
     label: str = ""

@@ -70,7 +70,8 @@ def record_episode(
     env = gym.make(
         "MultiAgentHighway-v0", scenario=scenario, config={**RENDER_CONFIG, **(config or {})}, render_mode="rgb_array"
     )
-    lanes = env.unwrapped.config["lanes_count"]
+    sim: Any = env.unwrapped  # the highway env: config, viewer, controlled_vehicles
+    lanes = sim.config["lanes_count"]
     urgency_config = urgency_config or UrgencyConfig(lanes_count=lanes)
     act = as_policy(policy)
     obs, _ = env.reset(seed=int(seed))
@@ -78,10 +79,10 @@ def record_episode(
     while True:
         values = np.asarray(urgency(np.asarray(obs, dtype=np.float32), urgency_config), dtype=np.float64)
         urgencies.append(values.tolist())
-        frame = env.render()
-        surface = env.unwrapped.viewer.sim_surface
+        frame = np.asarray(env.render())
+        surface = sim.viewer.sim_surface
         labels = []
-        for i, vehicle in enumerate(env.unwrapped.controlled_vehicles):
+        for i, vehicle in enumerate(sim.controlled_vehicles):
             high = bool(values[i] > urgency_threshold)
             text = f"AV{i + 1} {'H' if high else 'L'} {values[i]:.2f}"
             labels.append((surface.vec2pix(vehicle.position), text, high))
@@ -110,7 +111,7 @@ def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 2.0) -> Pa
             import imageio.v2 as imageio
         except ImportError as exc:  # pragma: no cover - optional dependency
             raise ImportError("MP4 output needs `pip install imageio imageio-ffmpeg`; use a .gif path") from exc
-        imageio.mimsave(path, frames, fps=fps)
+        imageio.mimsave(path, list(frames), fps=fps)
         return path
     images = [Image.fromarray(f) for f in frames]
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)

@@ -142,6 +142,9 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
         y and presence: Table 1's V x 2 plus the presence flag)
     """
 
+    scale: torch.Tensor  # buffers: metres per unit of the scaled positions and steps
+    step_scale: torch.Tensor
+
     min_history = 1
     INPUTS: ClassVar[dict[str, int]] = {"position": 3, "position_velocity": 5}
 

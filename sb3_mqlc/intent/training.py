@@ -108,7 +108,10 @@ def train_predictor(
     if len(train_data) == 0 or len(val_data) == 0:
         raise ValueError(f"need training and validation samples, got {len(train_data)} and {len(val_data)}")
     _, t_p, v, _ = train_data.history.shape
-    predictor = make_predictor(kind, vehicles=v, history_length=t_p, **predictor_kwargs).to(config.device)
+    predictor = make_predictor(kind, vehicles=v, history_length=t_p, **predictor_kwargs)
+    if not isinstance(predictor, NeuralPredictor):
+        raise ValueError(f"{kind!r} is not a learned predictor; kinds with weights: gcn_gru, lstm")
+    predictor = predictor.to(config.device)
     optimizer = torch.optim.Adam(predictor.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     hist, mask, target = _tensors(train_data, config.device)
     generator = torch.Generator().manual_seed(config.seed)
@@ -153,7 +156,8 @@ def train_predictor(
             break
     if bar is not None:
         bar.close()
-    predictor.load_state_dict(best_state)
+    if best_state is not None:
+        predictor.load_state_dict(best_state)
     report = {
         "kind": kind,
         "config": asdict(config),

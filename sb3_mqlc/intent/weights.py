@@ -87,6 +87,8 @@ def load_predictor(path: str | Path) -> NeuralPredictor:
     payload = read_weights(path)
     try:
         predictor = make_predictor(payload["kind"], **payload["config"])
+        if not isinstance(predictor, NeuralPredictor):
+            raise TypeError(f"{payload['kind']!r} has no weights to load")
         predictor.load_state_dict(payload["state_dict"], strict=True)
     except (TypeError, RuntimeError, ValueError) as exc:
         raise ValueError(

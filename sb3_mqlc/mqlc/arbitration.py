@@ -46,7 +46,7 @@ class ArbitrationResult(NamedTuple):
 def arbitrate(
     individual_q: th.Tensor,
     urgency_values: th.Tensor,
-    global_q: th.Tensor | Callable[[], th.Tensor] | None,
+    global_q: th.Tensor | Callable[[th.Tensor], th.Tensor] | None,
     *,
     arbitration: str = "priority",
     top_n: int = 2,
@@ -87,6 +87,7 @@ def arbitrate(
     device = individual_q.device
     high = urgency_values > urgency_threshold
     boltzmann = temperature is not None and temperature > 0
+    temperature = float(temperature) if temperature is not None else 1.0  # used only when boltzmann
     explore = th.zeros(batch, n_agents, dtype=th.bool, device=device)
     if boltzmann:
         scores = individual_q / temperature + _gumbel(individual_q.shape, device)

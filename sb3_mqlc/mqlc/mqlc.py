@@ -342,8 +342,8 @@ class MQLC(OffPolicyAlgorithm):
         self._record_urgency(self._last_obs)
         return action, buffer_action
 
-    def _record_urgency(self, obs: np.ndarray | None) -> None:
-        if obs is None:
+    def _record_urgency(self, obs: np.ndarray | dict[str, np.ndarray] | None) -> None:
+        if obs is None or isinstance(obs, dict):  # dict observations are refused by check_joint_spaces
             return
         values = urgency(np.asarray(obs, dtype=np.float32), self.policy.urgency_config)
         self.logger.record_mean("rollout/urgency_mean", float(np.mean(values)))
@@ -392,7 +392,7 @@ class MQLC(OffPolicyAlgorithm):
         self.logger.record("train/global_learning_rate", global_lr)
         logs: dict[str, list[float]] = {"loss": [], "loss_ind": [], "loss_glo": [], "loss_reg": []}
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[arg-type]
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             losses = self.compute_losses(data)  # type: ignore[arg-type]
             self.policy.optimizer.zero_grad()
             self.policy.global_optimizer.zero_grad()
@@ -446,7 +446,7 @@ class MQLC(OffPolicyAlgorithm):
         return ["policy", "policy.optimizer", "policy.global_optimizer"], []
 
     @classmethod
-    def load(  # type: ignore[override]
+    def load(
         cls: type[SelfMQLC],
         path: str | pathlib.Path | io.BufferedIOBase,
         env: GymEnv | None = None,

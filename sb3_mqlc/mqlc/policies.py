@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 import torch as th
@@ -37,6 +38,7 @@ class MQLCQNetwork(BasePolicy):
     """
 
     action_space: spaces.Discrete
+    q_net: nn.Sequential
 
     def __init__(
         self,
@@ -73,6 +75,7 @@ class MQLCQNetwork(BasePolicy):
         """
         hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
         last = self.q_net[-1]
+        assert isinstance(last, nn.Linear)
         rows, cols = mask.nonzero(as_tuple=True)
         values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
         out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
@@ -114,6 +117,8 @@ class MQLCPolicy(BasePolicy):
     :param urgency_kwargs: :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields (incl. alpha)
     :param max_joint_actions: bound on the global head's size
     """
+
+    joint_table: th.Tensor  # (A^N, N) buffer: row j holds the agent actions of joint index j
 
     def __init__(
         self,
@@ -269,7 +274,7 @@ class MQLCPolicy(BasePolicy):
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
-            None if self.arbitration == "individual" else (lambda allowed: self._global_q_values(obs, allowed)),
+            None if self.arbitration == "individual" else partial(self._global_q_values, obs),
             arbitration=self.arbitration,
             top_n=self.top_n,
             urgency_threshold=self.urgency_threshold,
@@ -325,7 +330,6 @@ class MlpPolicy(MQLCPolicy):
         observation_space: spaces.Box,
         action_space: spaces.MultiDiscrete,
         lr_schedule: Schedule,
-        *args: Any,
         features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
         **kwargs: Any,
     ) -> None:
@@ -333,7 +337,6 @@ class MlpPolicy(MQLCPolicy):
             observation_space,
             action_space,
             lr_schedule,
-            *args,
             features_extractor_class=features_extractor_class,
             **kwargs,
         )

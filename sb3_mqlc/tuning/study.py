@@ -39,6 +39,7 @@ from optuna.pruners import BasePruner, MedianPruner, NopPruner, SuccessiveHalvin
 from optuna.samplers import BaseSampler, RandomSampler, TPESampler
 from optuna.trial import FrozenTrial, TrialState
 
+from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.envs import ENV_ID, make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
@@ -248,7 +249,8 @@ class TuneObjective:
     def __call__(self, trial: optuna.Trial) -> float:
         register_envs()
         spec = get_algo(self.algo)
-        sampled = self.sampler(trial, 5, self.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}})
+        assert self.sampler is not None  # set in __post_init__
+        sampled = self.sampler(trial, N_ACTIONS, self.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}})
         hyperparams = _merge(self.hyperparams, sampled)
         trial.set_user_attr("hyperparams", hyperparams)
         seed = check_training_seed(self.seed + trial.number)
@@ -434,7 +436,10 @@ def save_plots(study: optuna.Study, out: str | os.PathLike) -> dict[str, str]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, str] = {}
-    plots = {"optimization_history": ovm.plot_optimization_history, "param_importances": ovm.plot_param_importances}
+    plots: dict[str, Callable[[optuna.Study], Any]] = {
+        "optimization_history": ovm.plot_optimization_history,
+        "param_importances": ovm.plot_param_importances,
+    }
     for name, plot in plots.items():
         try:
             with optuna_experimental_quiet():

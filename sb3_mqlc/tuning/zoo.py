@@ -47,8 +47,9 @@ def register_with_rl_zoo3() -> None:
     rl_zoo3.exp_manager.ALGOS = rl_zoo3.ALGOS
     rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER["mqlc"] = sample_mqlc_params
     rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER["qcombo"] = sample_qcombo_params
-    rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER["mqlc"] = convert_mqlc_params
-    rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER["qcombo"] = convert_mqlc_params
+    # rl_zoo3 types its converters with the parameter name sampled_params; it calls them positionally
+    rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER["mqlc"] = convert_mqlc_params  # type: ignore[assignment]
+    rl_zoo3.hyperparams_opt.HYPERPARAMS_CONVERTER["qcombo"] = convert_mqlc_params  # type: ignore[assignment]
 
 
 def main(argv: list[str] | None = None) -> None:
