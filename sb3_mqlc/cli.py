@@ -1,46 +1,51 @@
 """``sb3-mqlc``: train, evaluate and compare on MultiAgentHighway-v0.
 
-sb3-mqlc train --algo dqn --scenario normal --joint-steps 2000 --seed 0 --out runs/dqn
-sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --episodes 20
-sb3-mqlc evaluate --algo random --scenario normal --episodes 20
+sb3-mqlc train --algo dqn --scenario normal --timesteps 2000 --seed 0 --out runs/dqn
+sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --eval-episodes 20
+sb3-mqlc evaluate --algo random --scenario normal --eval-episodes 20
+
+Every subcommand speaks the options of :mod:`sb3_mqlc.cli_options`. A bad argument, or a value
+the package refuses (``ValueError`` / ``TypeError`` / a missing file), ends with
+``sb3-mqlc: error: ...`` and exit status 2, without a traceback (set ``SB3_MQLC_TRACEBACK=1``
+to see one).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import time
 from pathlib import Path
 
 import gymnasium as gym
 
-from sb3_mqlc.envs import SCENARIOS, make_joint_vec_env, register_envs
+from sb3_mqlc.cli_options import add_common_options, add_option, model_file, non_negative_int, positive_int
+from sb3_mqlc.envs import make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
-from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
+from sb3_mqlc.experiments.protocol import eval_seeds
 from sb3_mqlc.intent.cli import add_predictor_parser
 
 
 def cmd_train(args: argparse.Namespace) -> None:
     spec = get_algo(args.algo)
-    seed = check_training_seed(args.seed)
     if not spec.trainable:
         raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
-    config = spec.make_env_config(json.loads(args.config) if args.config else None)
-    venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=seed, config=config)
-    model = spec.build(venv, seed, load_hyperparams(args.hyperparams))
+    config = spec.make_env_config(args.config)
+    venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=args.seed, config=config)
+    model = spec.build(venv, args.seed, load_hyperparams(args.hyperparams))
     start = time.time()
     n_agents = venv.action_space.nvec.size
-    model.learn(total_timesteps=spec.timesteps(args.joint_steps, n_agents), progress_bar=args.progress_bar)
+    model.learn(total_timesteps=spec.timesteps(args.timesteps, n_agents), progress_bar=args.progress_bar)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
-    print(f"trained {args.algo} for {args.joint_steps} joint env steps in {time.time() - start:.0f} s -> {out}")
+    print(f"trained {args.algo} for {args.timesteps} joint env steps in {time.time() - start:.0f} s -> {out}")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
     spec = get_algo(args.algo)
-    config = spec.make_env_config(json.loads(args.config) if args.config else None)
+    config = spec.make_env_config(args.config)
     env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
     if not spec.trainable:
         policy = random_policy(env, seed=args.seed)
@@ -48,32 +53,35 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         if args.model is None:
             raise ValueError(f"--model is required to evaluate {args.algo!r}")
         policy = spec.model_class.load(args.model, device="cpu")
-    print(format_summary(args.algo, summarize(evaluate(policy, env, eval_seeds(args.episodes)))))
+    print(format_summary(args.algo, summarize(evaluate(policy, env, eval_seeds(args.eval_episodes)))))
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-mqlc", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="sb3-mqlc", description=(__doc__ or "").splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     train = sub.add_parser("train", help="train one algorithm and save it")
     train.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
-    train.add_argument("--out", required=True, help="output folder (model.zip)")
-    train.add_argument("--joint-steps", type=int, default=2000, help="budget in joint env steps")
-    train.add_argument("--n-envs", type=int, default=1)
+    add_common_options(
+        train, timesteps=2000, out_help="output folder (model.zip)", deprecated={"--timesteps": ["--joint-steps"]}
+    )
+    add_option(train, "--n-envs", type=positive_int, default=1, help="parallel joint envs (DummyVecEnv)")
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
     train.add_argument("--progress-bar", action="store_true")
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")
     ev.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
-    ev.add_argument("--model", help="path of a saved model.zip")
-    ev.add_argument("--episodes", type=int, default=20)
+    add_option(ev, "--model", type=model_file, help="path of a saved model.zip")
+    add_common_options(
+        ev,
+        seed_type=non_negative_int,
+        seed_help="seed of the random policy (--algo random)",
+        eval_episodes=20,
+        out=False,
+        deprecated={"--eval-episodes": ["--episodes"]},
+    )
     ev.set_defaults(func=cmd_evaluate)
-
-    for p in (train, ev):
-        p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
-        p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
-        p.add_argument("--seed", type=int, default=0)
 
     add_predictor_parser(sub)  # sb3-mqlc predictor collect | train | evaluate (sb3_mqlc.intent.cli)
     from sb3_mqlc.experiments.commands import add_experiment_parsers  # compare ablate sweep predictors urgency record
@@ -86,9 +94,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Parse ``argv`` (default ``sys.argv[1:]``) and run the subcommand."""
     register_envs()
-    args = build_parser().parse_args(argv)
-    args.func(args)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.func(args)
+    except (ValueError, TypeError, FileNotFoundError) as exc:
+        if os.environ.get("SB3_MQLC_TRACEBACK"):
+            raise
+        parser.exit(2, f"{parser.prog}: error: {exc}\n")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from sb3_mqlc.cli import main
@@ -19,7 +21,7 @@ def test_train_then_evaluate(tmp_path, capsys):
             "sparse",
             "--config",
             TINY_JSON,
-            "--joint-steps",
+            "--timesteps",
             "30",
             "--out",
             str(tmp_path),
@@ -39,7 +41,7 @@ def test_train_then_evaluate(tmp_path, capsys):
             "sparse",
             "--config",
             TINY_JSON,
-            "--episodes",
+            "--eval-episodes",
             "2",
         ]
     )
@@ -58,7 +60,7 @@ def test_hyperparams_file_is_used(tmp_path):
             "sparse",
             "--config",
             TINY_JSON,
-            "--joint-steps",
+            "--timesteps",
             "10",
             "--out",
             str(tmp_path),
@@ -72,13 +74,23 @@ def test_hyperparams_file_is_used(tmp_path):
     assert model.batch_size == 8 and model.learning_rate == 0.001
 
 
-def test_bad_input_is_rejected(tmp_path):
-    with pytest.raises(SystemExit):
-        main(["train", "--algo", "nope", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="--model"):
-        main(["evaluate", "--algo", "dqn", "--scenario", "sparse"])
-    with pytest.raises(ValueError, match="training seeds"):
-        main(["train", "--out", str(tmp_path), "--seed", "-1", "--joint-steps", "1"])
+ERROR = re.compile(r"^sb3-mqlc( \w+)*: error: ", re.MULTILINE)
+"""argparse's error line (``sb3-mqlc: error:`` or, for a subcommand's argument, ``sb3-mqlc train: error:``)."""
+
+
+def assert_clean_error(capsys, argv: list[str], message: str) -> None:
+    """``main(argv)`` exits with status 2 and ``message`` on an ``sb3-mqlc ...: error:`` line, no traceback."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2, err
+    assert ERROR.search(err) and message in err and "Traceback" not in err, err
+
+
+def test_bad_input_is_rejected(tmp_path, capsys):
+    assert_clean_error(capsys, ["train", "--algo", "nope", "--out", str(tmp_path)], "invalid choice: 'nope'")
+    assert_clean_error(capsys, ["evaluate", "--algo", "dqn", "--scenario", "sparse"], "--model is required")
+    assert_clean_error(capsys, ["train", "--out", str(tmp_path), "--seed", "-1"], "training seeds must lie in")
 
 
 def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):
@@ -91,7 +103,7 @@ def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):
             "sparse",
             "--config",
             TINY_JSON,
-            "--joint-steps",
+            "--timesteps",
             "20",
             "--out",
             str(tmp_path),
@@ -112,7 +124,7 @@ def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):
             "sparse",
             "--config",
             TINY_JSON,
-            "--episodes",
+            "--eval-episodes",
             "1",
         ]
     )
@@ -120,7 +132,6 @@ def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):
 
 
 def test_random_needs_no_training(tmp_path, capsys):
-    with pytest.raises(ValueError, match="nothing to train"):
-        main(["train", "--algo", "random", "--out", str(tmp_path)])
-    main(["evaluate", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--episodes", "2"])
+    assert_clean_error(capsys, ["train", "--algo", "random", "--out", str(tmp_path)], "'random' has nothing to train")
+    main(["evaluate", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--eval-episodes", "2"])
     assert "2 episodes" in capsys.readouterr().out

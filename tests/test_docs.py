@@ -32,9 +32,7 @@ def _documented_default(cell: str) -> object:
 
 def test_mqlc_parameter_table_matches_the_signature():
     table = _parameter_table("mqlc.md")
-    signature = {
-        name: p.default for name, p in inspect.signature(MQLC).parameters.items() if not name.startswith("_")
-    }
+    signature = {name: p.default for name, p in inspect.signature(MQLC).parameters.items() if not name.startswith("_")}
     assert list(table) == list(signature), "docs/mqlc.md: not the signature's parameters in its order"
     for name, default in signature.items():
         assert _documented_default(table[name]) == default, f"docs/mqlc.md: default of {name}"

@@ -5,18 +5,20 @@
     sb3-mqlc sweep --param reg_coef --values 0.1 0.3 0.5 --timesteps 3000 --out runs/lambda     # Table 6
     sb3-mqlc sweep --param urgency_threshold --values 0.5 1 1.5 --out runs/epsilon           # Table 7
     sb3-mqlc predictors --predictors gcn_gru lstm --out runs/predictors                      # Table 9
-    sb3-mqlc urgency --scenario normal --steps 1000 --out docs/figures/urgency.png           # Figure 7
+    sb3-mqlc urgency --scenario normal --timesteps 1000 --out docs/figures/urgency.png       # Figure 7
     sb3-mqlc record --algo mqlc --model runs/normal/runs/mqlc/seed0/model.zip --out ep.gif   # Figure 9
     sb3-mqlc table runs/sparse runs/normal runs/dense                                         # Table 5
 
-Budgets (``--timesteps``) are joint env steps for every algorithm. Each subparser is added by its
-``add_*_parser(subparsers)`` function; :func:`add_experiment_parsers` adds them all.
+Budgets (``--timesteps``) are joint env steps for every algorithm; the shared options are those of
+:mod:`sb3_mqlc.cli_options`. This module only parses: the work is done by
+:mod:`~sb3_mqlc.experiments.runner`, :mod:`~sb3_mqlc.experiments.urgency`,
+:mod:`~sb3_mqlc.experiments.record` and :mod:`~sb3_mqlc.experiments.plots`. Each subparser is
+added by its ``add_*_parser(subparsers)`` function; :func:`add_experiment_parsers` adds them all.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 import sys
 from pathlib import Path
@@ -24,8 +26,16 @@ from typing import Any
 
 import yaml
 
-from sb3_mqlc.envs import SCENARIOS
+from sb3_mqlc.cli_options import (
+    add_common_options,
+    add_option,
+    model_file,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
 
 PREDICTOR_LABELS = {
     "gcn_gru": "GCN+GRU",
@@ -39,19 +49,25 @@ def _command_line() -> str:
     return "sb3-mqlc " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
-def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> None:
-    p.add_argument("--scenario", default=scenario, choices=sorted(SCENARIOS))
-    p.add_argument("--timesteps", type=int, default=3000, help="training budget per run, in joint env steps")
-    p.add_argument("--seeds", type=int, default=3, help="training seeds 0..K-1")
-    p.add_argument("--seed-start", type=int, default=0, help="first training seed")
-    p.add_argument("--eval-episodes", type=int, default=20, help="final evaluation episodes per run")
-    p.add_argument("--eval-points", type=int, default=5, help="periodic evaluations during training (the curve)")
-    p.add_argument("--curve-episodes", type=int, default=3, help="episodes per periodic evaluation")
-    p.add_argument("--n-envs", type=int, default=1, help="parallel joint envs per run (DummyVecEnv)")
-    p.add_argument("--workers", type=int, default=1, help="runs trained in parallel processes")
-    p.add_argument("--config", help='JSON of env config overrides, e.g. \'{"simulation": "fast"}\'')
+def _add_budget_args(p: argparse.ArgumentParser) -> None:
+    add_common_options(
+        p,
+        seed_help="first training seed (the runs use seed, seed+1, ..., seed+K-1)",
+        timesteps=3000,
+        timesteps_help="training budget per run, in joint env steps",
+        eval_episodes=20,
+        eval_episodes_help="final evaluation episodes per run (seeds 1 000 000, 1 000 001, ...)",
+        out_help="experiment folder (runs/, episodes.csv, table.md, curves.png)",
+        deprecated={"--seed": ["--seed-start"]},
+    )
+    p.add_argument("--seeds", type=positive_int, default=3, help="number K of training seeds")
+    p.add_argument(
+        "--eval-points", type=non_negative_int, default=5, help="periodic evaluations during training (the curve)"
+    )
+    p.add_argument("--curve-episodes", type=positive_int, default=3, help="episodes per periodic evaluation")
+    p.add_argument("--n-envs", type=positive_int, default=1, help="parallel joint envs per run (DummyVecEnv)")
+    p.add_argument("--workers", type=positive_int, default=1, help="runs trained in parallel processes")
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
-    p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
@@ -62,7 +78,7 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
         "n_envs": args.n_envs,
         "eval_points": args.eval_points,
         "curve_episodes": args.curve_episodes,
-        "config": json.loads(args.config) if args.config else {},
+        "config": args.config or {},
     }
 
 
@@ -74,7 +90,11 @@ def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:
 
 
 def _seeds(args: argparse.Namespace) -> list[int]:
-    return list(range(args.seed_start, args.seed_start + args.seeds))
+    if args.seed + args.seeds > EVAL_SEED_OFFSET:
+        raise ValueError(
+            f"--seed {args.seed} with --seeds {args.seeds} reaches the evaluation seeds ({EVAL_SEED_OFFSET}+)"
+        )
+    return list(range(args.seed, args.seed + args.seeds))
 
 
 def _run(runs: list, args: argparse.Namespace, title: str) -> None:
@@ -180,53 +200,19 @@ def add_predictors_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 # ---- urgency (Figure 7) ---------------------------------------------------------------------
-def collect_urgency(
-    scenario: str = "normal",
-    steps: int = 1000,
-    seed: int = 0,
-    config: dict | None = None,
-    algo: str = "mqlc",
-    hyperparams: dict | None = None,
-):
-    """Urgency of every agent at every decision of a ``steps``-joint-step training run of ``algo``."""
-    import numpy as np
-    import torch
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    from sb3_mqlc.common.urgency import urgency
-    from sb3_mqlc.envs import make_joint_vec_env
-    from sb3_mqlc.experiments.algos import get_algo
-
-    torch.set_num_threads(1)
-    spec = get_algo(algo)
-    venv = make_joint_vec_env(scenario, n_envs=1, seed=seed, config=spec.make_env_config(config))
-    model = spec.build(venv, seed, dict(hyperparams or {}))
-    values: list = []
-
-    class Collect(BaseCallback):
-        def _on_step(self) -> bool:  # _last_obs is still the observation the decision was made on
-            values.append(np.asarray(urgency(np.asarray(self.model._last_obs), model.policy.urgency_config)))
-            return True
-
-    model.learn(
-        total_timesteps=spec.timesteps(steps, int(venv.action_space.nvec.size)), callback=Collect(), progress_bar=True
-    )
-    return np.concatenate([v.ravel() for v in values]), model
-
-
 def cmd_urgency(args: argparse.Namespace) -> None:
     import numpy as np
 
     from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
+    from sb3_mqlc.experiments.urgency import collect_urgency
 
-    config = json.loads(args.config) if args.config else None
-    values, model = collect_urgency(args.scenario, args.steps, args.seed, config, args.algo)
+    values, model = collect_urgency(args.scenario, args.timesteps, args.seed, args.config, args.algo)
     out = Path(args.out)
     plot_urgency(
         values,
         out,
         threshold=model.urgency_threshold,
-        title=f"urgency of every decision over {args.steps} training joint steps, `{args.scenario}`",
+        title=f"urgency of every decision over {args.timesteps} training joint steps, `{args.scenario}`",
     )
     np.savetxt(out.with_suffix(".csv"), values, fmt="%.5f", header="urgency", comments="")
     fractions = urgency_fractions(values)
@@ -236,12 +222,15 @@ def cmd_urgency(args: argparse.Namespace) -> None:
 
 def add_urgency_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("urgency", help="histogram and pie chart of decision urgency (Figure 7)")
-    p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
     p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
-    p.add_argument("--steps", type=int, default=1000, help="training joint env steps to collect over")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--config", help="JSON of env config overrides")
-    p.add_argument("--out", default="docs/figures/urgency.png", help="PNG path (a .csv of the values beside it)")
+    add_common_options(
+        p,
+        timesteps=1000,
+        timesteps_help="training joint env steps to collect over",
+        out="docs/figures/urgency.png",
+        out_help="PNG path (a .csv of the values beside it)",
+        deprecated={"--timesteps": ["--steps"]},
+    )
     p.set_defaults(func=cmd_urgency)
     return p
 
@@ -257,11 +246,11 @@ def cmd_record(args: argparse.Namespace) -> None:
 
     register_envs()
     spec = get_algo(args.algo)
-    config = spec.make_env_config(json.loads(args.config) if args.config else None)
+    config = spec.make_env_config(args.config)
     threshold, urgency_config = args.threshold, None
     if args.algo == "random" or args.model is None:
         if args.algo != "random":
-            raise SystemExit(f"--model is required to record {args.algo!r}")
+            raise ValueError(f"--model is required to record {args.algo!r}")
         env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
         policy = RandomAgent.from_env(env, seed=args.seed)
         env.close()
@@ -283,14 +272,18 @@ def cmd_record(args: argparse.Namespace) -> None:
 def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("record", help="render an episode with agent ids and priorities (Figure 9)")
     p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
-    p.add_argument("--model", help="saved model.zip (not needed for --algo random)")
-    p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
-    p.add_argument("--seed", type=int, default=1_000_000, help="episode seed (default: the first evaluation seed)")
-    p.add_argument("--config", help="JSON of env config overrides")
+    add_option(p, "--model", type=model_file, help="saved model.zip (not needed for --algo random)")
+    add_common_options(
+        p,
+        seed=EVAL_SEED_OFFSET,
+        seed_type=non_negative_int,
+        seed_help="episode seed (default: the first evaluation seed)",
+        out="docs/figures/episode.gif",
+        out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg)",
+    )
     p.add_argument("--threshold", type=float, help="urgency threshold (default: the model's, else 1)")
-    p.add_argument("--fps", type=float, default=2.0)
-    p.add_argument("--strip-end", type=int, help="last frame of the 3-frame PNG strip (default: the last)")
-    p.add_argument("--out", default="docs/figures/episode.gif", help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg)")
+    p.add_argument("--fps", type=positive_float, default=2.0)
+    p.add_argument("--strip-end", type=non_negative_int, help="last frame of the 3-frame PNG strip (default: the last)")
     p.set_defaults(func=cmd_record)
     return p
 
@@ -308,7 +301,9 @@ def cmd_table(args: argparse.Namespace) -> None:
 def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("table", help="Table 5 side by side from several compare folders (one per scenario)")
     p.add_argument("dirs", nargs="+", help="experiment folders written by compare")
-    p.add_argument("--out", help="write the Markdown table here too")
+    add_common_options(
+        p, scenario=None, config=False, seed=None, out=None, out_help="write the Markdown table here too"
+    )
     p.set_defaults(func=cmd_table)
     return p
 

@@ -10,9 +10,28 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
+
+from sb3_mqlc.cli_options import (
+    add_common_options,
+    existing_file,
+    fraction,
+    non_negative_float,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 
 
-def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
+def _name_path(text: str) -> tuple[str, str]:
+    """``NAME=PATH`` of a learned predictor's weights."""
+    name, sep, path = text.partition("=")
+    if not (sep and name and path):
+        raise argparse.ArgumentTypeError(f"expected NAME=PATH, got {text!r}")
+    return name, path
+
+
+def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``predictor`` with its ``collect``, ``train`` and ``evaluate`` subcommands."""
     parser = subparsers.add_parser(
         "predictor",
@@ -22,31 +41,37 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="predictor_command", required=True)
 
     collect = sub.add_parser("collect", help="record trajectories from MultiAgentHighway-v0")
-    collect.add_argument("--scenario", default="normal", choices=["sparse", "normal", "dense"])
-    collect.add_argument("--episodes", type=int, default=20)
-    collect.add_argument("--seed", type=int, default=0, help="episode i uses reset(seed=seed + i)")
+    add_common_options(
+        collect,
+        seed_type=non_negative_int,
+        seed_help="episode i uses reset(seed=seed + i)",
+        out_help="output .npz",
+    )
+    collect.add_argument("--episodes", type=positive_int, default=20, help="episodes to record (not an evaluation)")
     collect.add_argument(
         "--policy",
         default="random_idle",
         choices=["random_idle", "random"],
         help="AV driving policy: IDLE with prob --idle-prob, else uniform available action",
     )
-    collect.add_argument("--idle-prob", type=float, default=0.5)
-    collect.add_argument("--config", default=None, help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
-    collect.add_argument("--out", required=True, help="output .npz")
+    collect.add_argument("--idle-prob", type=fraction, default=0.5)
     collect.add_argument("--no-progress", action="store_true")
 
     train = sub.add_parser("train", help="train a learned predictor with MSE")
     train.add_argument("--kind", default="gcn_gru", choices=["gcn_gru", "lstm"])
-    train.add_argument("--data", nargs="+", required=True, help="training .npz files (collect's output)")
-    train.add_argument("--out", required=True, help="output weights .pt")
-    train.add_argument("--epochs", type=int, default=100)
-    train.add_argument("--batch-size", type=int, default=64)
-    train.add_argument("--lr", type=float, default=1e-3)
-    train.add_argument("--weight-decay", type=float, default=0.0)
-    train.add_argument("--val-fraction", type=float, default=0.15, help="share of episodes held out")
-    train.add_argument("--patience", type=int, default=10, help="early stopping: epochs without improvement")
-    train.add_argument("--hidden", type=int, default=256, help="hidden width (the paper's 256)")
+    train.add_argument(
+        "--data", nargs="+", type=existing_file, required=True, help="training .npz files (collect's output)"
+    )
+    add_common_options(
+        train, scenario=None, config=False, seed_type=non_negative_int, seed_help="seed", out_help="output weights .pt"
+    )
+    train.add_argument("--epochs", type=positive_int, default=100)
+    train.add_argument("--batch-size", type=positive_int, default=64)
+    train.add_argument("--lr", type=positive_float, default=1e-3)
+    train.add_argument("--weight-decay", type=non_negative_float, default=0.0)
+    train.add_argument("--val-fraction", type=fraction, default=0.15, help="share of episodes held out")
+    train.add_argument("--patience", type=positive_int, default=10, help="early stopping: epochs without improvement")
+    train.add_argument("--hidden", type=positive_int, default=256, help="hidden width (the paper's 256)")
     train.add_argument("--readout", default="flatten", choices=["flatten", "mean"], help="gcn_gru only")
     train.add_argument("--no-skip", action="store_true", help="gcn_gru only: no skip of the node features")
     train.add_argument("--no-residual", action="store_true", help="predict positions, not a CV correction")
@@ -56,16 +81,18 @@ def add_predictor_parser(subparsers) -> argparse.ArgumentParser:
         choices=["position_velocity", "position"],
         help="node features per frame (see GCNGRUPredictor)",
     )
-    train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="cpu")
-    train.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: torch's)")
+    train.add_argument("--threads", type=positive_int, default=None, help="torch CPU threads (default: torch's)")
     train.add_argument("--no-progress", action="store_true")
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
-    evaluate.add_argument("--data", nargs="+", required=True, help="test .npz files (one table row group each)")
+    evaluate.add_argument(
+        "--data", nargs="+", type=existing_file, required=True, help="test .npz files (one table row group each)"
+    )
     evaluate.add_argument(
         "--weights",
         nargs="*",
+        type=_name_path,
         default=None,
         help="NAME=PATH of learned predictors (default: the shipped gcn_gru and lstm)",
     )
@@ -81,14 +108,13 @@ def run_predictor_command(args: argparse.Namespace) -> int:
     if args.predictor_command == "collect":
         from sb3_mqlc.intent.data import collect
 
-        config = json.loads(args.config) if args.config else None
         data = collect(
             args.scenario,
             args.episodes,
             args.seed,
             args.policy,
             args.idle_prob,
-            config=config,
+            config=args.config,
             progress=not args.no_progress,
         )
         path = data.save(args.out)
@@ -128,15 +154,7 @@ def run_predictor_command(args: argparse.Namespace) -> int:
     if args.predictor_command == "evaluate":
         from sb3_mqlc.intent.evaluation import default_predictors, evaluate_all, markdown_table
 
-        weights = None
-        if args.weights is not None:
-            weights = {}
-            for item in args.weights:
-                name, sep, path = item.partition("=")
-                if not sep:
-                    raise SystemExit(f"--weights expects NAME=PATH, got {item!r}")
-                weights[name] = path
-        predictors = default_predictors(weights)
+        predictors = default_predictors(None if args.weights is None else dict(args.weights))
         results = evaluate_all(predictors, args.data)
         table = markdown_table(results)
         print(table)

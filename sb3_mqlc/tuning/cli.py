@@ -12,18 +12,17 @@ Outputs in ``--out`` (default ``runs/tune/<study-name>``): ``best_hyperparams.ym
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 import time
 from pathlib import Path
 
+from sb3_mqlc.cli_options import add_common_options, non_negative_int, positive_int
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
 
 def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``tune`` subcommand to ``sb3-mqlc``'s subparsers."""
-    from sb3_mqlc.envs import SCENARIOS
     from sb3_mqlc.experiments.algos import ALGOS
 
     tunable = sorted(set(ALGOS) & set(HYPERPARAMS_SAMPLER))
@@ -34,21 +33,31 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable)
-    p.add_argument("--scenario", default="normal", choices=sorted(SCENARIOS))
-    p.add_argument("--config", help="JSON of env config overrides, e.g. '{\"duration\": 10}'")
+    add_common_options(
+        p,
+        seed_help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
+        timesteps=2000,
+        timesteps_help="training budget of a trial, in joint env steps",
+        eval_episodes=5,
+        eval_episodes_help="episodes per evaluation (validation seeds)",
+        out=None,
+        out_help="results folder; default runs/tune/<study-name>",
+        deprecated={"--eval-episodes": ["--n-eval-episodes"]},
+    )
     p.add_argument(
-        "--n-trials", type=int, default=10, help="trials this process runs (0: only write the results of the study)"
+        "--n-trials",
+        type=non_negative_int,
+        default=10,
+        help="trials this process runs (0: only write the results of the study)",
     )
     p.add_argument(
         "--max-total-trials",
-        type=int,
+        type=positive_int,
         default=None,
         help="stop once the study holds this many trials from all workers (complete, pruned, running)",
     )
-    p.add_argument("--timesteps", type=int, default=2000, help="training budget of a trial, in joint env steps")
-    p.add_argument("--n-evaluations", type=int, default=4, help="evaluations per trial (the pruner's steps)")
-    p.add_argument("--n-eval-episodes", type=int, default=5, help="episodes per evaluation (validation seeds)")
-    p.add_argument("--n-envs", type=int, default=1)
+    p.add_argument("--n-evaluations", type=positive_int, default=4, help="evaluations per trial (the pruner's steps)")
+    p.add_argument("--n-envs", type=positive_int, default=1)
     p.add_argument(
         "--storage",
         default=None,
@@ -56,18 +65,13 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         "default <out>/study.log",
     )
     p.add_argument("--study-name", default=None, help="default <algo>-<scenario>")
-    p.add_argument("--out", default=None, help="results folder; default runs/tune/<study-name>")
     p.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
     p.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
-    p.add_argument("--n-startup-trials", type=int, default=5, help="random trials before TPE and the median pruner")
-    p.add_argument("--n-jobs", type=int, default=1, help="trials run in parallel threads of this process")
-    p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
     p.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
+        "--n-startup-trials", type=non_negative_int, default=5, help="random trials before TPE and the median pruner"
     )
+    p.add_argument("--n-jobs", type=positive_int, default=1, help="trials run in parallel threads of this process")
+    p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
     p.add_argument("--verbose", type=int, default=0)
     p.set_defaults(func=cmd_tune)
@@ -84,15 +88,14 @@ def cmd_tune(args: argparse.Namespace) -> None:
     out = Path(args.out or Path("runs") / "tune" / study_name)
     out.mkdir(parents=True, exist_ok=True)
     storage = args.storage or str(out / "study.log")
-    config = json.loads(args.config) if args.config else None
     objective = st.TuneObjective(
         algo=args.algo,
         scenario=args.scenario,
         timesteps=args.timesteps,
-        config=config,
+        config=args.config,
         n_envs=args.n_envs,
         n_evaluations=args.n_evaluations,
-        n_eval_episodes=args.n_eval_episodes,
+        n_eval_episodes=args.eval_episodes,
         seed=args.seed,
         hyperparams=load_hyperparams(args.hyperparams),
         verbose=args.verbose,
@@ -105,8 +108,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
     )
     if args.n_trials > 0:  # what the study is about, for whoever loads it later
         study.set_user_attr("command", " ".join(["sb3-mqlc", *sys.argv[1:]]) if sys.argv else "sb3-mqlc tune")
-        for key in ("algo", "scenario", "timesteps", "n_evaluations", "n_eval_episodes"):
+        for key in ("algo", "scenario", "timesteps", "n_evaluations"):
             study.set_user_attr(key, getattr(args, key))
+        study.set_user_attr("n_eval_episodes", args.eval_episodes)
     print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
     lock = st.ClaimLock(storage, study_name)
     start = time.time()

@@ -91,7 +91,7 @@ def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
             "mqlc-no-intention",
             "--scenario",
             "sparse",
-            "--steps",
+            "--timesteps",
             "12",
             "--config",
             TINY,

@@ -108,10 +108,15 @@ def test_collect_train_evaluate(tmp_path, capsys):
     assert all(r["ade"] == r["fde"] >= 0 for r in results[0]["results"].values())
 
 
-def test_errors(tmp_path):
-    with pytest.raises(FileNotFoundError):
-        main(["predictor", "train", "--data", str(tmp_path / "none.npz"), "--out", str(tmp_path / "w.pt")])
-    with pytest.raises(SystemExit):
-        main(["predictor", "evaluate", "--data", "x.npz", "--weights", "no_equals_sign"])
-    with pytest.raises(SystemExit):
-        main(["predictor", "collect", "--scenario", "crowded", "--out", "x.npz"])
+def test_errors(tmp_path, capsys):
+    data = tmp_path / "d.npz"
+    data.write_bytes(b"")
+    for argv, message in [
+        (["predictor", "train", "--data", str(tmp_path / "none.npz"), "--out", "w.pt"], "no such file"),
+        (["predictor", "evaluate", "--data", str(data), "--weights", "no_equals_sign"], "expected NAME=PATH"),
+        (["predictor", "collect", "--scenario", "crowded", "--out", "x.npz"], "invalid choice: 'crowded'"),
+        (["predictor", "collect", "--episodes", "0", "--out", "x.npz"], "--episodes: must be >= 1, got 0"),
+    ]:
+        with pytest.raises(SystemExit) as exit_info:
+            main(argv)
+        assert exit_info.value.code == 2 and message in capsys.readouterr().err

@@ -16,7 +16,7 @@ TINY_TUNE_ARGS = [
     "16",
     "--n-evaluations",
     "2",
-    "--n-eval-episodes",
+    "--eval-episodes",
     "1",
     "--n-startup-trials",
     "1",

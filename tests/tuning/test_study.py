@@ -74,7 +74,7 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
             "sparse",
             "--config",
             TINY_JSON,
-            "--joint-steps",
+            "--timesteps",
             "10",
             "--out",
             str(tmp_path / "trained"),
