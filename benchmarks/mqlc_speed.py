@@ -12,7 +12,7 @@
    arbitration) as wall-clock median and as thread CPU time (what it costs when the machine is
    shared), and the full ``model.predict`` from a NumPy observation.
 
-    python benchmarks/mqlc_speed.py --joint-steps 600 --rounds 6 --threads 1
+    python benchmarks/mqlc_speed.py --timesteps 600 --rounds 6 --threads 1
 
 Both algorithms run with the same torch thread count (``--threads``).
 """
@@ -109,7 +109,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal")
     parser.add_argument("--predict-scenario", default="dense")
-    parser.add_argument("--joint-steps", type=int, default=600)
+    parser.add_argument("--timesteps", type=int, default=600, help="training budget in joint env steps")
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--repeats", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
@@ -133,7 +133,7 @@ def main() -> None:
     if args.skip_training:
         return
     train = training_speed(
-        args.scenario, args.joint_steps, args.rounds, args.seed, args.dqn_train_freq, args.mqlc_train_freq
+        args.scenario, args.timesteps, args.rounds, args.seed, args.dqn_train_freq, args.mqlc_train_freq
     )
     print(
         f"training on {args.scenario!r}, {train['joint_steps']} joint env steps each, interleaved in {args.rounds} "

@@ -1,6 +1,6 @@
 """SB3's DQN (one shared network for every agent) on MultiAgentHighway, against a random policy.
 
-    python examples/dqn_baseline.py --scenario normal --joint-steps 400 --eval-episodes 5 --seed 0
+    python examples/dqn_baseline.py --scenario normal --timesteps 400 --eval-episodes 5 --seed 0
 
 Trains ``DQN("MlpPolicy")`` with B-GAP's settings through ``AgentVecEnv`` for a budget counted in
 joint env steps, then evaluates the deterministic policy and a random policy on the same fixed
@@ -24,7 +24,7 @@ from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal", choices=sorted(sb3_mqlc.envs.SCENARIOS))
-    parser.add_argument("--joint-steps", type=int, default=400, help="training budget in joint env steps")
+    parser.add_argument("--timesteps", type=int, default=400, help="training budget in joint env steps")
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--n-envs", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
@@ -33,8 +33,8 @@ def main() -> None:
     seed = check_training_seed(args.seed)
     start = time.time()
     model = make_dqn(make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=seed), seed=seed)
-    learn_joint_steps(model, args.joint_steps)
-    print(f"trained DQN for {args.joint_steps} joint env steps on {args.scenario!r} in {time.time() - start:.0f} s")
+    learn_joint_steps(model, args.timesteps)
+    print(f"trained DQN for {args.timesteps} joint env steps on {args.scenario!r} in {time.time() - start:.0f} s")
 
     env = gym.make("MultiAgentHighway-v0", scenario=args.scenario)
     seeds = eval_seeds(args.eval_episodes)
