@@ -1,26 +1,28 @@
-"""Shared fixtures: tiny scenarios keep the suite fast on a 2-core CPU."""
+"""Fixtures shared by every test; the plain helpers they use are in ``tests/helpers.py``."""
 
 from __future__ import annotations
+
+from collections.abc import Iterator
 
 import gymnasium as gym
 import pytest
 import torch as th
 
-import sb3_mqlc  # noqa: F401  (registers the env)
+from tests.helpers import TINY, make_tiny_env
 
-TINY = {"controlled_vehicles": 2, "vehicles_count": 4, "duration": 8}
-"""2 AVs + 4 human drivers for 8 s: an episode costs well under a second."""
+__all__ = ["TINY"]  # re-exported for tests written before tests/helpers.py; import from tests.helpers
 
 
 @pytest.fixture
-def tiny_env():
-    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=dict(TINY))
+def tiny_env() -> Iterator[gym.Env]:
+    """A :data:`~tests.helpers.TINY` env, closed after the test."""
+    env = make_tiny_env()
     yield env
     env.close()
 
 
 @pytest.fixture(autouse=True)
-def _one_torch_thread():
+def _one_torch_thread() -> Iterator[None]:
     """One torch thread per test: the networks are tiny, and on a busy 2-core machine extra threads only spin."""
     threads = th.get_num_threads()
     th.set_num_threads(1)

@@ -7,8 +7,7 @@ import re
 import pytest
 
 from sb3_mqlc.cli import main
-
-TINY_JSON = '{"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}'
+from tests.helpers import TINY_JSON
 
 
 def test_train_then_evaluate(tmp_path, capsys):

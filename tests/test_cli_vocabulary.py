@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 
 from sb3_mqlc.cli import build_parser, main
 from sb3_mqlc.envs import SCENARIOS
+from tests.helpers import TINY_JSON
 
-TINY_JSON = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4})
 ERROR = re.compile(r"^sb3-mqlc( \w+)*: error: ", re.MULTILINE)
 OLD_SPELLINGS = {"--joint-steps", "--steps", "--n-eval-episodes", "--seed-start"}
 

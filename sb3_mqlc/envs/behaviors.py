@@ -25,19 +25,19 @@ class ConservativeVehicle(FastIDMMixin, IDMVehicle):
 class AggressiveVehicle(FastIDMMixin, IDMVehicle):
     """B-GAP's ``AggressiveCar``: hard acceleration, short gaps, impolite, quick lane changes."""
 
-    ACC_MAX = 9.0
-    COMFORT_ACC_MAX = 6.0
-    COMFORT_ACC_MIN = -9.0
-    DISTANCE_WANTED = 0.5
-    TIME_WANTED = 1.2
-    DELTA = 4.0
-    DELTA_RANGE = [4.0, 4.0]  # randomize_behavior keeps B-GAP's exponent (and draws as IDMVehicle does)
-    POLITENESS = 0.0
-    LANE_CHANGE_MIN_ACC_GAIN = 0.1
-    LANE_CHANGE_MAX_BRAKING_IMPOSED = 9.0
-    LANE_CHANGE_DELAY = 0.5
-    MAX_SPEED = 50.0
-    DESIRED_SPEED_RANGE = (35.0, 40.0)
+    ACC_MAX = 9.0  # [m/s2]
+    COMFORT_ACC_MAX = 6.0  # [m/s2]
+    COMFORT_ACC_MIN = -9.0  # [m/s2]
+    DISTANCE_WANTED = 0.5  # [m]
+    TIME_WANTED = 1.2  # [s]
+    DELTA = 4.0  # []
+    DELTA_RANGE = [4.0, 4.0]  # [] randomize_behavior keeps B-GAP's exponent (and draws as IDMVehicle does)
+    POLITENESS = 0.0  # in [0, 1]
+    LANE_CHANGE_MIN_ACC_GAIN = 0.1  # [m/s2]
+    LANE_CHANGE_MAX_BRAKING_IMPOSED = 9.0  # [m/s2]
+    LANE_CHANGE_DELAY = 0.5  # [s]
+    MAX_SPEED = 50.0  # [m/s]
+    DESIRED_SPEED_RANGE = (35.0, 40.0)  # [m/s]
 
     def randomize_behavior(self) -> None:
         """Draw the IDM exponent as IDMVehicle does, then a B-GAP desired speed in [35, 40] m/s."""
@@ -48,12 +48,12 @@ class AggressiveVehicle(FastIDMMixin, IDMVehicle):
 class VeryAggressiveVehicle(AggressiveVehicle):
     """B-GAP's ``VeryAggressiveCar``: even harder acceleration and a negative politeness."""
 
-    ACC_MAX = 10.0
-    DISTANCE_WANTED = 6.0
-    DELTA = 5.0
-    DELTA_RANGE = [5.0, 5.0]
-    POLITENESS = -1.0
-    LANE_CHANGE_MAX_BRAKING_IMPOSED = 10.0
+    ACC_MAX = 10.0  # [m/s2]
+    DISTANCE_WANTED = 6.0  # [m]
+    DELTA = 5.0  # []
+    DELTA_RANGE = [5.0, 5.0]  # []
+    POLITENESS = -1.0  # [] (B-GAP's, outside highway-env's [0, 1]: MOBIL counts the others' loss as a gain)
+    LANE_CHANGE_MAX_BRAKING_IMPOSED = 10.0  # [m/s2]
 
 
 DRIVER_TYPES: dict[str, type[IDMVehicle]] = {

@@ -2,7 +2,10 @@
 
 - :mod:`~sb3_mqlc.tuning.samplers`: search spaces (``HYPERPARAMS_SAMPLER``);
 - :mod:`~sb3_mqlc.tuning.callbacks`: ``TrialEvalCallback`` (reports to the trial, prunes);
-- :mod:`~sb3_mqlc.tuning.study`: storage, sampler, pruner, objective, workers, results;
+- :mod:`~sb3_mqlc.tuning.storage`: storages, the claim lock, sampler, pruner, study;
+- :mod:`~sb3_mqlc.tuning.objective`: ``TuneObjective`` (one trial);
+- :mod:`~sb3_mqlc.tuning.reports`: best hyperparameters, trials CSV, plots, report;
+- :mod:`~sb3_mqlc.tuning.study`: the workers (``optimize``), and every name above;
 - :mod:`~sb3_mqlc.tuning.cli`: ``sb3-mqlc tune``;
 - :mod:`~sb3_mqlc.tuning.zoo`: plugging MQLC into rl-zoo3.
 """

@@ -23,7 +23,7 @@ from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.envs.wrappers import AgentVecEnv
 from sb3_mqlc.experiments.algos import ALGOS, get_algo
 from sb3_mqlc.experiments.metrics import evaluate
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 SMALL = {"learning_starts": 10, "batch_size": 8, "buffer_size": 500}
 

@@ -38,7 +38,7 @@ def test_d3qn_and_the_adapters_decode_with_joint_tuple():
     from sb3_mqlc.baselines import make_d3qn
     from sb3_mqlc.envs import make_joint_vec_env
     from sb3_mqlc.envs.wrappers import JointActionWrapper
-    from tests.conftest import TINY
+    from tests.helpers import TINY
 
     model = make_d3qn(make_joint_vec_env("sparse", n_envs=1, seed=0, config=dict(TINY)), buffer_size=100)
     obs = np.random.default_rng(0).uniform(-1, 1, size=(3, 2, 5, 5)).astype(np.float32)

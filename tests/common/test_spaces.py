@@ -12,7 +12,7 @@ from sb3_mqlc import MQLC
 from sb3_mqlc.baselines import JointActionVecEnv
 from sb3_mqlc.common.spaces import agent_space, check_joint_spaces, flat_space
 from sb3_mqlc.envs.wrappers import AgentVecEnv, JointActionWrapper
-from tests.mqlc.conftest import SpacesEnv, joint_box
+from tests.helpers import SpacesEnv, joint_box
 
 BAD_SPACES = [
     (joint_box(2), spaces.Discrete(5), TypeError, "MultiDiscrete"),

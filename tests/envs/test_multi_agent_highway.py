@@ -9,7 +9,7 @@ from highway_env.envs.highway_env import HighwayEnv
 from stable_baselines3.common.env_checker import check_env
 
 from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))

@@ -11,7 +11,7 @@ from stable_baselines3 import DQN
 from sb3_mqlc.common.joint_actions import joint_index, joint_tuple
 from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.envs.wrappers import AgentVecEnv, JointActionWrapper
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 def test_agent_vec_env_shapes_rewards_and_simultaneous_ends():

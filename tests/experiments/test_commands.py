@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import json
-
 from sb3_mqlc.baselines import RandomAgent
 from sb3_mqlc.cli import main
 from sb3_mqlc.experiments.record import record_episode, save_gif, save_strip
-
-TINY = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4})
+from tests.helpers import TINY, TINY_JSON
 
 
 def test_compare_command_writes_the_experiment(tmp_path):
@@ -31,7 +28,7 @@ def test_compare_command_writes_the_experiment(tmp_path):
             "--curve-episodes",
             "1",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path),
         ]
@@ -62,7 +59,7 @@ def test_sweep_labels_rows_by_value(tmp_path):
             "--eval-points",
             "0",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path),
         ]
@@ -72,14 +69,16 @@ def test_sweep_labels_rows_by_value(tmp_path):
 
 
 def test_record_draws_frames_and_writes_gif_and_strip(tmp_path):
-    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1, config=json.loads(TINY), max_steps=3)
+    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1, config=dict(TINY), max_steps=3)
     assert len(frames) == info["length"] + 1 and frames[0].ndim == 3
     assert save_gif(frames, tmp_path / "e.gif").stat().st_size > 0
     assert save_strip(frames, tmp_path / "e.png").stat().st_size > 0
 
 
 def test_record_command_random(tmp_path):
-    main(["record", "--algo", "random", "--scenario", "sparse", "--config", TINY, "--out", str(tmp_path / "r.gif")])
+    main(
+        ["record", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--out", str(tmp_path / "r.gif")]
+    )
     assert (tmp_path / "r.gif").exists() and (tmp_path / "r.png").exists()
 
 
@@ -94,7 +93,7 @@ def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
             "--timesteps",
             "12",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path / "u.png"),
         ]

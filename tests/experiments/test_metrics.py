@@ -8,7 +8,7 @@ import pytest
 
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate, run_episode, summarize
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 def test_metrics_equal_a_hand_computed_scripted_episode():

@@ -11,9 +11,9 @@ import pytest
 from sb3_mqlc.experiments import runner as runner_module
 from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
 from sb3_mqlc.experiments.runner import Experiment, RunSpec, comparison, format_ci, mean_ci
+from tests.helpers import TINY
 
-TINY_RUNNER = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
-COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY_RUNNER)
+COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY)
 SMALL_DQN = {"learning_starts": 4, "batch_size": 4, "buffer_size": 100}
 
 

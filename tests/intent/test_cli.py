@@ -9,8 +9,7 @@ import pytest
 from sb3_mqlc.intent.cli import main
 from sb3_mqlc.intent.data import TrajectoryDataset
 from sb3_mqlc.intent.weights import load_predictor
-
-TINY = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4})
+from tests.helpers import TINY_JSON
 
 
 def test_collect_train_evaluate(tmp_path, capsys):
@@ -27,7 +26,7 @@ def test_collect_train_evaluate(tmp_path, capsys):
                 "--seed",
                 "0",
                 "--config",
-                TINY,
+                TINY_JSON,
                 "--out",
                 str(train),
                 "--no-progress",
@@ -47,7 +46,7 @@ def test_collect_train_evaluate(tmp_path, capsys):
                 "--seed",
                 "100",
                 "--config",
-                TINY,
+                TINY_JSON,
                 "--out",
                 str(test),
                 "--no-progress",

@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_mqlc import MQLC, QCOMBO
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
-from tests.mqlc.conftest import SMALL_NETS, TINY, SpacesEnv, joint_box, make_tiny_env
+from tests.helpers import SMALL_NETS, TINY, SpacesEnv, joint_box, make_tiny_env
 
 
 def small(policy: str = "MultiAgentHighway", **kwargs) -> dict:

@@ -9,7 +9,7 @@ from sb3_mqlc.common.joint_actions import joint_index
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.mqlc.arbitration import arbitrate
 from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy
-from tests.mqlc.conftest import joint_box
+from tests.helpers import joint_box
 
 # agent 0: argmax 1, top-2 {1, 4}; agent 1: top-2 {0, 1}; agent 2: top-2 {2, 3}
 IND_Q = th.tensor([[[0.0, 5.0, 1.0, 2.0, 3.0], [4.0, 3.0, 0.0, 0.0, 0.0], [0.0, 0.0, 9.0, 8.0, 1.0]]])

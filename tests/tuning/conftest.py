@@ -1,25 +1,8 @@
-"""Tiny settings shared by the tuning tests: a trial costs a few seconds on a 2-core CPU."""
+"""The tuning tests use the shared fixtures of ``tests/conftest.py`` and the helpers of ``tests/helpers.py``."""
 
 from __future__ import annotations
 
-import json
+# re-exported for tests written before tests/helpers.py; import from tests.helpers
+from tests.helpers import TINY, TINY_JSON, TINY_TUNE_ARGS
 
-TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
-TINY_JSON = json.dumps(TINY)
-
-TINY_TUNE_ARGS = [
-    "--scenario",
-    "sparse",
-    "--config",
-    TINY_JSON,
-    "--timesteps",
-    "16",
-    "--n-evaluations",
-    "2",
-    "--eval-episodes",
-    "1",
-    "--n-startup-trials",
-    "1",
-    "--no-plots",
-]
-"""``sb3-mqlc tune`` arguments of a tiny study (add --algo, --n-trials, --out, ...)."""
+__all__ = ["TINY", "TINY_JSON", "TINY_TUNE_ARGS"]

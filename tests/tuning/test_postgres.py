@@ -18,7 +18,7 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from .conftest import TINY_TUNE_ARGS
+from tests.helpers import TINY_TUNE_ARGS
 
 ROOT = Path(__file__).resolve().parents[2]
 K = 4

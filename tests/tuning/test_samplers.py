@@ -9,8 +9,7 @@ import yaml
 from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.experiments.algos import ALGOS
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
-
-from .conftest import TINY
+from tests.helpers import TINY
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 

@@ -12,8 +12,7 @@ from optuna.trial import TrialState
 
 from sb3_mqlc.cli import main
 from sb3_mqlc.tuning.study import ClaimLock, TuneObjective, create_study, optimize
-
-from .conftest import TINY, TINY_JSON, TINY_TUNE_ARGS
+from tests.helpers import TINY, TINY_JSON, TINY_TUNE_ARGS
 
 FIXED = "learning_starts: 8\n"
 
