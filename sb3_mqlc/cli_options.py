@@ -79,6 +79,11 @@ def _number(text: str, ok: Callable[[float], bool], allowed: str) -> float:
     return value
 
 
+def finite_float(text: str) -> float:
+    """A finite float."""
+    return _number(text, math.isfinite, "a finite number")
+
+
 def positive_float(text: str) -> float:
     """A finite float > 0."""
     return _number(text, lambda v: math.isfinite(v) and v > 0, "a finite number > 0")

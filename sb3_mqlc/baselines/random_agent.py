@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mqlc.common.joint_actions import N_ACTIONS
+
 
 class RandomAgent:
     """Uniformly random joint actions, ``(N,)`` from a ``(N, V, F)`` observation (seeded).
@@ -21,7 +23,7 @@ class RandomAgent:
     :param seed: seed of the action RNG
     """
 
-    def __init__(self, n_agents: int, n_actions: int = 5, seed: int = 0) -> None:
+    def __init__(self, n_agents: int, n_actions: int = N_ACTIONS, seed: int = 0) -> None:
         if n_agents < 1 or n_actions < 1:
             raise ValueError(f"n_agents and n_actions must be >= 1, got {n_agents}, {n_actions}")
         self.n_agents, self.n_actions, self.seed = int(n_agents), int(n_actions), int(seed)

@@ -29,6 +29,7 @@ import yaml
 from sb3_mqlc.cli_options import (
     add_common_options,
     add_option,
+    finite_float,
     model_file,
     non_negative_int,
     positive_float,
@@ -281,7 +282,7 @@ def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
         out="docs/figures/episode.gif",
         out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg)",
     )
-    p.add_argument("--threshold", type=float, help="urgency threshold (default: the model's, else 1)")
+    p.add_argument("--threshold", type=finite_float, help="urgency threshold (default: the model's, else 1)")
     p.add_argument("--fps", type=positive_float, default=2.0)
     p.add_argument("--strip-end", type=non_negative_int, help="last frame of the 3-frame PNG strip (default: the last)")
     p.set_defaults(func=cmd_record)

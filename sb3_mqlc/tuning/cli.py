@@ -73,7 +73,7 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     p.add_argument("--n-jobs", type=positive_int, default=1, help="trials run in parallel threads of this process")
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
-    p.add_argument("--verbose", type=int, default=0)
+    p.add_argument("--verbose", type=non_negative_int, default=0)
     p.set_defaults(func=cmd_tune)
     return p
 
