@@ -95,7 +95,10 @@ def test_deprecated_spellings_still_work_and_warn(capsys, argv, dest, value):
         (["train", "--config", "[1]"], "expected a JSON object"),
         (["train", "--config", "{bad"], "expected a JSON object"),
         (["record", "--algo", "random", "--fps", "nan"], "must be a finite number > 0"),
-        (["record", "--algo", "random", "--threshold", "inf"], "argument --threshold: must be a finite number, got inf"),
+        (
+            ["record", "--algo", "random", "--threshold", "inf"],
+            "argument --threshold: must be a finite number, got inf",
+        ),
         (["predictor", "train", "--data", "none.npz"], "argument --data: no such file: 'none.npz'"),
         (["compare", "--seed", "999999", "--seeds", "2"], "reaches the evaluation seeds"),
     ],

@@ -56,6 +56,22 @@ def check_joint_spaces(
     return n_agents, n_actions
 
 
+def check_vehicle_space(observation_space: spaces.Space, user: str = "MQLC extractors") -> tuple[int, ...]:
+    """Validate an observation of vehicles, ``Box(V, F)`` (one agent) or ``Box(N, V, F)`` (joint),
+    and return its shape.
+
+    :raises TypeError: not a ``Box``
+    :raises ValueError: fewer than two dimensions
+    """
+    if not isinstance(observation_space, spaces.Box):
+        raise TypeError(f"{user} need a Box observation of shape (V, F) or (N, V, F), got {observation_space}")
+    if len(observation_space.shape) < 2:
+        raise ValueError(
+            f"{user} need a Box observation of shape (V, F) or (N, V, F), got shape {observation_space.shape}"
+        )
+    return tuple(int(s) for s in observation_space.shape)
+
+
 def agent_space(observation_space: spaces.Box) -> spaces.Box:
     """One agent's ``Box(V, F)`` out of the joint ``Box(N, V, F)`` (agent 0's bounds)."""
     low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)

@@ -28,15 +28,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_mqlc.common.obs_layout import MAX_SPEED, relative_positions
+from sb3_mqlc.common.spaces import check_vehicle_space
 from sb3_mqlc.common.urgency import UrgencyConfig, layout_constants, urgency_terms
-
-
-def _check_space(observation_space: gym.Space) -> tuple[int, ...]:
-    if not isinstance(observation_space, gym.spaces.Box) or len(observation_space.shape) < 2:
-        raise ValueError(
-            f"MQLC extractors need a Box observation of shape (V, F) or (N, V, F), got {observation_space}"
-        )
-    return tuple(int(s) for s in observation_space.shape)
 
 
 def normalized_adjacency(positions: th.Tensor, present: th.Tensor, edge_radius: float) -> th.Tensor:
@@ -82,7 +75,7 @@ class HSurExtractor(BaseFeaturesExtractor):
     def __init__(
         self, observation_space: gym.Space, gcn_dim: int = 256, edge_radius: float = 50.0, lanes_count: int = 6
     ) -> None:
-        _check_space(observation_space)
+        check_vehicle_space(observation_space)
         super().__init__(observation_space, gcn_dim)
         self.edge_radius = float(edge_radius)
         self.lanes_count = int(lanes_count)
@@ -119,7 +112,7 @@ class HEnvExtractor(BaseFeaturesExtractor):
     def __init__(
         self, observation_space: gym.Space, env_dim: int = 8, density_radius: float = 50.0, lanes_count: int = 6
     ) -> None:
-        _check_space(observation_space)
+        check_vehicle_space(observation_space)
         super().__init__(observation_space, env_dim)
         self.urgency_config = UrgencyConfig(density_radius=density_radius, lanes_count=lanes_count)
         self.fc = nn.Linear(2, env_dim)
@@ -146,7 +139,7 @@ class HOriExtractor(BaseFeaturesExtractor):
             raise ValueError("HOriExtractor needs at least one layer in net_arch")
         super().__init__(observation_space, int(net_arch[-1]))
         layers: list[nn.Module] = [nn.Flatten()]
-        size = int(np.prod(_check_space(observation_space)))
+        size = int(np.prod(check_vehicle_space(observation_space)))
         for width in net_arch:
             layers += [nn.Linear(size, int(width)), nn.ReLU()]
             size = int(width)
@@ -178,7 +171,7 @@ class MQLCExtractor(BaseFeaturesExtractor):
         density_radius: float = 50.0,
         lanes_count: int = 6,
     ) -> None:
-        _check_space(observation_space)
+        check_vehicle_space(observation_space)
         h_sur = HSurExtractor(observation_space, gcn_dim, edge_radius, lanes_count)
         h_env = HEnvExtractor(observation_space, env_dim, density_radius, lanes_count)
         h_ori = HOriExtractor(observation_space, ori_arch)

@@ -55,5 +55,7 @@ def test_graph_features_ignore_padding_rows():
 
 
 def test_bad_space():
-    with pytest.raises(ValueError, match="Box observation"):
+    with pytest.raises(ValueError, match=r"Box observation of shape \(V, F\) or \(N, V, F\), got shape \(4,\)"):
         MQLCExtractor(spaces.Box(-1, 1, (4,), dtype=np.float32))
+    with pytest.raises(TypeError, match="Box observation"):  # the type, as check_joint_spaces
+        MQLCExtractor(spaces.Discrete(4))
