@@ -184,6 +184,24 @@ def test_policy_owns_arbitration_settings_and_the_algorithm_aliases_them(tiny_en
     assert (loaded.arbitration, loaded.top_n, loaded.urgency_threshold) == ("individual", 1, 2.0)
 
 
+def test_models_saved_with_algorithm_owned_settings_load_them_into_the_policy():
+    from sb3_mqlc.mqlc.mqlc import _adopt_legacy_arbitration_settings
+
+    # what MQLC.load put in the algorithm's __dict__ from a zip saved before the policy owned them
+    attributes = {"arbitration": "global", "top_n": 3, "urgency_threshold": 0.7, "speed_variance_weight": 1.5}
+    attributes["urgency_kwargs"], attributes["gamma"] = {"density_radius": 10.0}, 0.8
+    policy_kwargs = {"net_arch": [8]}
+    _adopt_legacy_arbitration_settings(attributes, policy_kwargs)
+    assert attributes == {"gamma": 0.8}
+    assert policy_kwargs == {
+        "net_arch": [8],
+        "arbitration": "global",
+        "top_n": 3,
+        "urgency_threshold": 0.7,
+        "urgency_kwargs": {"density_radius": 10.0, "speed_variance_weight": 1.5},
+    }
+
+
 def test_env_id_string():
     model = MQLC("MlpPolicy", "MultiAgentHighway-v0", device="cpu", **small("MlpPolicy"))
     assert model.n_agents == 3 and model.env.num_envs == 1
