@@ -16,7 +16,7 @@
    and the replay buffer.
 4. ``predict`` on ``dense`` (5 agents, top-2): the network time and the full ``model.predict``.
 
-    python benchmarks/mqlc_speed.py --joint-steps 1200 --rounds 3 --threads 1
+    python benchmarks/mqlc_speed.py --timesteps 1200 --rounds 3 --threads 1
 
 Report the load average printed with the figures: on a shared machine they move with it.
 """
@@ -194,7 +194,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal")
     parser.add_argument("--predict-scenario", default="dense")
-    parser.add_argument("--joint-steps", type=int, default=1200, help="learn() budget per run, joint env steps")
+    parser.add_argument("--timesteps", type=int, default=1200, help="learn() budget per run, in joint env steps")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--n-envs", type=int, nargs="+", default=[1, 8])
     parser.add_argument("--repeats", type=int, default=300)
@@ -223,7 +223,7 @@ def main() -> None:
         f"model.predict {pred['predict_ms']:.3f} ms (median)"
     )
     if not args.skip_learn:
-        rows = learn_speed(args.scenario, args.joint_steps, args.rounds, args.seed, args.n_envs)
+        rows = learn_speed(args.scenario, args.timesteps, args.rounds, args.seed, args.n_envs)
         print(f"\nlearn() on {args.scenario!r}, interleaved in {args.rounds} rounds:")
         print("| algo | envs | joint steps | joint steps/s | updates | ms/update | simulation | predict | train |")
         print("|---|---|---|---|---|---|---|---|---|")

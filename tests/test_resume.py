@@ -40,7 +40,7 @@ def train_args(out: Path, hyperparams: Path, joint_steps: int) -> list[str]:
         json.dumps(TINY),
         "--hyperparams",
         str(hyperparams),
-        "--joint-steps",
+        "--timesteps",
         str(joint_steps),
         "--checkpoint-every",
         "40",
@@ -129,4 +129,4 @@ def test_every_training_command_takes_checkpoint_every(command, capsys):
     assert build_parser().parse_args(command).checkpoint_every is None
     with pytest.raises(SystemExit):
         build_parser().parse_args([*command, "--checkpoint-every", "0"])
-    assert "--checkpoint-every must be >= 1 joint env step, got 0" in capsys.readouterr().err
+    assert "--checkpoint-every: must be >= 1, got 0" in capsys.readouterr().err

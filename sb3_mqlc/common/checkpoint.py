@@ -25,7 +25,6 @@ holds for any VecEnv that cannot be pickled.
 
 from __future__ import annotations
 
-import argparse
 import os
 import pickle
 import random
@@ -198,7 +197,7 @@ def restore_checkpoint(
         restored = pickle.loads(state["env"])  # noqa: S301 - the run's own file
         env.__dict__.update(restored.__dict__)
     else:
-        model._last_obs = None  # type: ignore[assignment]  # learn() resets the envs
+        model._last_obs = None  # learn() resets the envs
     rng = state["rng"]
     random.setstate(rng["python"])
     np.random.set_state(rng["numpy"])  # noqa: NPY002
@@ -296,26 +295,8 @@ def learn_with_checkpoints(
         )
 
 
-def add_checkpoint_argument(parser: argparse.ArgumentParser) -> None:
-    """``--checkpoint-every N`` (joint env steps) on a command's parser."""
-    parser.add_argument(
-        "--checkpoint-every",
-        type=_positive_int,
-        default=None,
-        help="save a checkpoint every N joint env steps (last 2 kept); rerunning the same command resumes from it",
-    )
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--checkpoint-every must be >= 1 joint env step, got {value}")
-    return value
-
-
 __all__ = [
     "CHECKPOINT_DIR",
-    "add_checkpoint_argument",
     "Checkpoint",
     "CheckpointCallback",
     "latest_checkpoint",

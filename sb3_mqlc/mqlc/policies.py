@@ -9,9 +9,9 @@
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
@@ -20,10 +20,10 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
-from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
+from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
 
 
 class MQLCQNetwork(BasePolicy):
@@ -38,6 +38,7 @@ class MQLCQNetwork(BasePolicy):
     """
 
     action_space: spaces.Discrete
+    q_net: nn.Sequential
 
     def __init__(
         self,
@@ -72,8 +73,7 @@ class MQLCQNetwork(BasePolicy):
         (5^5 = 3125 outputs) the arbiter needs at most 32, and the full layer (6.5 MB of weights)
         costs more in memory traffic than the rest of the network.
         """
-        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
-        last = self.q_net[-1]
+        hidden, last = self._hidden_and_output_layer(obs)
         rows, cols = mask.nonzero(as_tuple=True)
         values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
         out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
@@ -87,10 +87,16 @@ class MQLCQNetwork(BasePolicy):
         :param obs: a batch of observations
         :param index: ``(B,)`` or ``(B, 1)`` output indices
         """
-        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
-        last = self.q_net[-1]
+        hidden, last = self._hidden_and_output_layer(obs)
         index = index.reshape(-1)
         return ((last.weight[index] * hidden).sum(dim=-1) + last.bias[index]).unsqueeze(1)
+
+    def _hidden_and_output_layer(self, obs: PyTorchObs) -> tuple[th.Tensor, nn.Linear]:
+        """The input of the output layer, and that layer (to read some of its rows only)."""
+        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
+        last = self.q_net[-1]
+        assert isinstance(last, nn.Linear)
+        return hidden, last
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -128,6 +134,8 @@ class MQLCPolicy(BasePolicy):
     :param max_joint_actions: bound on the global head's size
     """
 
+    joint_table: th.Tensor  # (A^N, N) buffer: row j holds the agent actions of joint index j
+
     def __init__(
         self,
         observation_space: spaces.Box,
@@ -158,10 +166,6 @@ class MQLCPolicy(BasePolicy):
             optimizer_kwargs=optimizer_kwargs,
             normalize_images=normalize_images,
         )
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        if not 1 <= int(top_n) <= self.n_actions:
-            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {top_n!r}")
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
@@ -171,10 +175,9 @@ class MQLCPolicy(BasePolicy):
             else dict(self.features_extractor_kwargs)
         )
         self.arbitration = arbitration
-        self.top_n = int(top_n)
+        self.top_n = top_n
         self.urgency_threshold = float(urgency_threshold)
-        self.urgency_kwargs = dict(urgency_kwargs or {})
-        self.urgency_config = UrgencyConfig(**self.urgency_kwargs)
+        self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
         # exploration state, set by the algorithm (used only when deterministic=False)
         self.exploration_rate = 0.0
@@ -182,11 +185,42 @@ class MQLCPolicy(BasePolicy):
         self.last_arbitration: ArbitrationResult | None = None
         self.last_urgency: th.Tensor | None = None
 
-        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.agent_observation_space = agent_space(observation_space)
         self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
         self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
         self._build(lr_schedule)
+
+    # --- arbitration settings (owned here; MQLC exposes them as aliases) ---------------------
+    @property
+    def arbitration(self) -> str:
+        """``"priority" | "individual" | "global"`` (see :func:`arbitrate`); checked when set."""
+        return self._arbitration
+
+    @arbitration.setter
+    def arbitration(self, value: str) -> None:
+        self._arbitration = check_arbitration(value)
+
+    @property
+    def top_n(self) -> int:
+        """Proposals of a low-priority agent, in ``[1, n_actions]``; checked when set."""
+        return self._top_n
+
+    @top_n.setter
+    def top_n(self, value: int) -> None:
+        if not 1 <= int(value) <= self.n_actions:
+            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {value!r}")
+        self._top_n = int(value)
+
+    @property
+    def urgency_kwargs(self) -> dict[str, Any]:
+        """The :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields given; setting them rebuilds
+        :attr:`urgency_config` (and so validates them)."""
+        return dict(self._urgency_kwargs)
+
+    @urgency_kwargs.setter
+    def urgency_kwargs(self, value: dict[str, Any]) -> None:
+        self.urgency_config = UrgencyConfig(**value)
+        self._urgency_kwargs = dict(value)
 
     # --- networks --------------------------------------------------------------------------------
     def _build(self, lr_schedule: Schedule) -> None:
@@ -213,7 +247,7 @@ class MQLCPolicy(BasePolicy):
         kwargs = dict(self.optimizer_kwargs)
         if self.optimizer_class in (th.optim.Adam, th.optim.AdamW) and not {"fused", "foreach"} & set(kwargs):
             try:
-                return self.optimizer_class(net.parameters(), lr=lr, fused=True, **kwargs)  # type: ignore[call-arg]
+                return self.optimizer_class(net.parameters(), lr=lr, fused=True, **kwargs)
             except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device / torch
                 pass
         return self.optimizer_class(net.parameters(), lr=lr, **kwargs)  # type: ignore[call-arg]
@@ -269,7 +303,7 @@ class MQLCPolicy(BasePolicy):
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
-            None if self.arbitration == "individual" else (lambda allowed: self._global_q_values(obs, allowed)),
+            None if self.arbitration == "individual" else partial(self._global_q_values, obs),
             arbitration=self.arbitration,
             top_n=self.top_n,
             urgency_threshold=self.urgency_threshold,
@@ -325,7 +359,6 @@ class MlpPolicy(MQLCPolicy):
         observation_space: spaces.Box,
         action_space: spaces.MultiDiscrete,
         lr_schedule: Schedule,
-        *args: Any,
         features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
         **kwargs: Any,
     ) -> None:
@@ -333,7 +366,6 @@ class MlpPolicy(MQLCPolicy):
             observation_space,
             action_space,
             lr_schedule,
-            *args,
             features_extractor_class=features_extractor_class,
             **kwargs,
         )

@@ -27,7 +27,7 @@ def tune_args(out, fixed) -> list[str]:
         "240",
         "--n-evaluations",
         "2",
-        "--n-eval-episodes",
+        "--eval-episodes",
         "1",
         "--sampler",
         "random",
