@@ -19,17 +19,15 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
+from sb3_mqlc.envs.config import SIMULATIONS, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.scenarios import scenario_config
-from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
+from sb3_mqlc.intent.weights import resolve_predictor
 
 N_ACTIONS = 5
 """DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
-
-SIMULATIONS = ("fast", "reference")
-"""``config["simulation"]``: bit-identical fast code paths, or highway-env's own (docs/performance.md)."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
@@ -43,6 +41,10 @@ class MultiAgentHighwayEnv(HighwayEnv):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
     def __init__(self, scenario: str = "normal", config: dict | None = None, render_mode: str | None = None) -> None:
+        if not isinstance(scenario, str):
+            raise TypeError(f"scenario must be a string (sparse, normal or dense), got {scenario!r}")
+        if config is not None and not isinstance(config, dict):
+            raise TypeError(f"config must be a dict of overrides or None, got {config!r} ({type(config).__name__})")
         merged = {**scenario_config(scenario), **(config or {})}
         self.validate_config(merged)
         self.scenario = scenario
@@ -83,32 +85,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     @classmethod
     def validate_config(cls, config: dict) -> None:
-        """Raise ``ValueError`` naming the first bad field of ``config`` and what is allowed."""
-        unknown = sorted(set(config) - set(cls.default_config()))
-        if unknown:
-            raise ValueError(f"unknown config key(s) {unknown}; known keys: {sorted(cls.default_config())}")
-        full = {**cls.default_config(), **config}
-        _require_int(full, "controlled_vehicles", 1)
-        _require_int(full, "vehicles_count", 0)
-        _require_int(full, "lanes_count", 1)
-        _require_int(full, "observed_vehicles", 1)
-        for name in ("aggressive_ratio", "very_aggressive_share"):
-            if not 0.0 <= float(full[name]) <= 1.0:
-                raise ValueError(f"{name} must lie in [0, 1], got {full[name]!r}")
-        for name in ("perception_distance", "duration", "road_length"):
-            if not float(full[name]) > 0:
-                raise ValueError(f"{name} must be > 0, got {full[name]!r}")
-        low, high = full["initial_speed_range"]
-        if not low <= high:
-            raise ValueError(f"initial_speed_range must be [low, high] with low <= high, got {[low, high]}")
-        if full["simulation_frequency"] % full["policy_frequency"]:
-            raise ValueError(
-                "simulation_frequency must be a multiple of policy_frequency, got "
-                f"{full['simulation_frequency']} and {full['policy_frequency']}"
-            )
-        validate_intention(full["intention"])
-        if full["simulation"] not in SIMULATIONS:
-            raise ValueError(f"simulation must be one of {list(SIMULATIONS)}, got {full['simulation']!r}")
+        """Raise ``TypeError`` / ``ValueError`` naming the first bad field of ``config`` and what is
+        allowed (:func:`sb3_mqlc.envs.config.validate_env_config`)."""
+        validate_env_config(config, cls.default_config())
 
     def configure(self, config: dict) -> None:
         super().configure(config)
@@ -257,9 +236,3 @@ class MultiAgentHighwayEnv(HighwayEnv):
             "action_mask": self.action_mask(),
             "action": action,
         }
-
-
-def _require_int(config: dict, name: str, minimum: int) -> None:
-    value = config[name]
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")

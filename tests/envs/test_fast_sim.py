@@ -81,7 +81,7 @@ def test_fast_matches_reference(scenario, seed):
 
 def test_fast_matches_reference_edge_cases():
     """A speed limit (IDM's target-speed clip), and a short road that everyone drives past."""
-    run_pair("normal", 5, {"duration": 15, "speed_limit": 30, "road_length": 250.0})
+    run_pair("normal", 5, {"duration": 15, "speed_limit": 30, "road_length": 600.0})
 
 
 def test_fast_matches_reference_all_aggressive():
