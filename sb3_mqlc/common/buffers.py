@@ -122,6 +122,6 @@ class JointReplayBuffer(ReplayBuffer):
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
         tensors = tuple(map(self.to_torch, data))
-        return JointReplayBufferSamples(
-            *tensors, discounts=None, agent_rewards=self.to_torch(self.agent_rewards[batch_inds, env_indices])
-        )
+        # r_i follow VecNormalize's norm_reward exactly as R: the same scale and clip
+        agent_rewards = self._normalize_reward(self.agent_rewards[batch_inds, env_indices], env)
+        return JointReplayBufferSamples(*tensors, discounts=None, agent_rewards=self.to_torch(agent_rewards))

@@ -31,6 +31,7 @@ import numpy as np
 import torch as th
 
 from sb3_mqlc.common.obs_layout import LANE_WIDTH, V_RANGE, X_RANGE
+from sb3_mqlc.common.validation import check_float, check_int
 
 _X_HALF = (X_RANGE[1] - X_RANGE[0]) / 2.0
 _V_HALF = (V_RANGE[1] - V_RANGE[0]) / 2.0
@@ -57,10 +58,9 @@ class UrgencyConfig:
 
     def __post_init__(self) -> None:
         for name in ("velocity_scale", "density_scale", "variance_scale", "density_radius"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"UrgencyConfig.{name} must be > 0, got {getattr(self, name)!r}")
-        if self.speed_variance_weight < 0:
-            raise ValueError(f"speed_variance_weight (alpha) must be >= 0, got {self.speed_variance_weight!r}")
+            check_float(f"UrgencyConfig.{name}", getattr(self, name), 0.0, min_open=True)
+        check_float("speed_variance_weight (alpha)", self.speed_variance_weight, 0.0)
+        check_int("UrgencyConfig.lanes_count", self.lanes_count, 1)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -270,3 +270,52 @@ def check_mqlc_kwargs(kwargs: dict[str, Any]) -> None:
             rule(name, kwargs[name])
     if kwargs.get("urgency_kwargs") is not None and not isinstance(kwargs["urgency_kwargs"], dict):
         raise TypeError(f"urgency_kwargs must be a dict of UrgencyConfig fields, got {kwargs['urgency_kwargs']!r}")
+
+
+# --- SB3 wrappers that change what a feature-reading policy sees ----------------------------------
+
+
+def check_feature_wrappers(env: Any, algo: str) -> None:
+    """Refuse the wrappers that change the observation features or the reward of a joint env.
+
+    MQLC's priority gate (urgency), h_sur and h_env read presence flags, metres and m/s out of the
+    observation through :mod:`sb3_mqlc.common.obs_layout`, and L_ind reads ``info["agent_rewards"]``.
+
+    - ``VecNormalize(norm_obs=True)`` rescales every feature by running statistics: refused (the
+      env's features are already in [-1, 1]); ``norm_obs=False`` with ``norm_reward=True`` is
+      supported (the per-agent rewards are scaled as R);
+    - ``VecFrameStack`` stacks several frames into the feature axis: refused (intention carries
+      the temporal information instead);
+    - gymnasium's ``NormalizeObservation`` / ``NormalizeReward`` inside the envs: refused (the
+      per-agent rewards in the infos would not be scaled as R).
+
+    :param env: the algorithm's VecEnv (``None``: nothing to check)
+    :param algo: the algorithm's name, for the message
+    :raises ValueError: naming the wrapper and what to use instead
+    """
+    if env is None:
+        return
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack, VecNormalize
+
+    wrapper = env
+    while isinstance(wrapper, VecEnvWrapper):
+        if isinstance(wrapper, VecNormalize) and wrapper.norm_obs:
+            raise ValueError(
+                f"{algo} reads the observation features (presence, metres, m/s) for urgency and the graph, and "
+                "VecNormalize(norm_obs=True) rescales them; the env's features are already in [-1, 1]: use "
+                "VecNormalize(venv, norm_obs=False, norm_reward=True) to normalise rewards only"
+            )
+        if isinstance(wrapper, VecFrameStack):
+            raise ValueError(
+                f"{algo} reads the current frame's features of each vehicle and VecFrameStack stacks frames into "
+                "them; remove VecFrameStack (for temporal information turn the env's intention on, e.g. "
+                "config={'intention': 'gcn_gru'})"
+            )
+        wrapper = wrapper.venv
+    for inner in (gym.wrappers.NormalizeObservation, gym.wrappers.NormalizeReward):
+        if any(env.env_is_wrapped(inner)):
+            raise ValueError(
+                f"{algo} does not support gymnasium's {inner.__name__} inside the env (it changes the features or "
+                "R but not info['agent_rewards']); use SB3's VecNormalize(venv, norm_obs=False, norm_reward=True)"
+            )

@@ -35,6 +35,13 @@ from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
+from sb3_mqlc.common.validation import (
+    check_arbitration_settings,
+    check_choice,
+    check_feature_wrappers,
+    check_floats,
+    check_mqlc_kwargs,
+)
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
 from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy
 
@@ -144,12 +151,10 @@ class MQLC(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        if exploration not in EXPLORATION_RULES:
-            raise ValueError(f"exploration must be one of {EXPLORATION_RULES}, got {exploration!r}")
-        if reg_coef < 0:
-            raise ValueError(f"reg_coef (lambda) must be >= 0, got {reg_coef!r}")
+        settings = {k: v for k, v in locals().items() if k not in ("self", "policy", "env", "__class__")}
+        check_mqlc_kwargs(settings)  # TypeError / ValueError naming the field (sb3_mqlc.common.validation)
+        check_choice("exploration", exploration, EXPLORATION_RULES)
+        check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES)
         super().__init__(
             policy,
             env,
@@ -236,6 +241,8 @@ class MQLC(OffPolicyAlgorithm):
             start, end = self.boltzmann_initial_temperature, self.boltzmann_final_temperature
         self.exploration_schedule = LinearSchedule(start, end, self.exploration_fraction)
         self._k = self._agent_weight_tensor()
+        self._set_policy_exploration()  # after load: predict(deterministic=False) explores at the saved rate
+        check_feature_wrappers(self.env, type(self).__name__)
         if self.n_envs > 1 and self.n_envs > self.target_update_interval:
             warnings.warn(
                 f"n_envs={self.n_envs} > target_update_interval={self.target_update_interval}: the targets "
@@ -246,15 +253,8 @@ class MQLC(OffPolicyAlgorithm):
     def _agent_weight_tensor(self) -> th.Tensor:
         weights = self.agent_weights
         if weights is None:
-            values = np.ones(self.n_agents)
-        elif np.isscalar(weights):
-            values = np.full(self.n_agents, float(weights))  # type: ignore[arg-type]
-        else:
-            values = np.asarray(weights, dtype=np.float64).reshape(-1)
-            if values.shape != (self.n_agents,):
-                raise ValueError(
-                    f"agent_weights must be a float or {self.n_agents} floats (one per agent), got {weights!r}"
-                )
+            return th.ones(self.n_agents, dtype=th.float32, device=self.device)
+        values = check_floats("agent_weights", weights, self.n_agents, 0.0)
         return th.as_tensor(values, dtype=th.float32, device=self.device)
 
     def _create_aliases(self) -> None:
@@ -275,6 +275,11 @@ class MQLC(OffPolicyAlgorithm):
         self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
         self._set_policy_exploration()
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """SB3's ``set_env``, refusing the wrappers that change the features MQLC reads."""
+        super().set_env(env, force_reset=force_reset)
+        check_feature_wrappers(self.env, type(self).__name__)
 
     def _set_policy_exploration(self) -> None:
         if self.exploration == "epsilon":
@@ -379,8 +384,7 @@ class MQLC(OffPolicyAlgorithm):
 
     def set_arbitration(self, arbitration: str) -> None:
         """Switch the arbitration mode of a trained model (e.g. to evaluate an ablation)."""
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+        check_choice("arbitration", arbitration, ARBITRATION_MODES)
         self.arbitration = self.policy.arbitration = arbitration
 
     def _excluded_save_params(self) -> list[str]:

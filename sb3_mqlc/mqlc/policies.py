@@ -23,6 +23,7 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table,
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
+from sb3_mqlc.common.validation import check_arbitration_settings
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
 
 
@@ -146,10 +147,7 @@ class MQLCPolicy(BasePolicy):
             optimizer_kwargs=optimizer_kwargs,
             normalize_images=normalize_images,
         )
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        if not 1 <= int(top_n) <= self.n_actions:
-            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {top_n!r}")
+        check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES, self.n_actions)
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
