@@ -16,6 +16,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import unwrap_vec_normalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from sb3_mqlc.common.joint_actions import joint_tuple
@@ -41,7 +43,14 @@ class AgentVecEnv(VecEnv):
     its done flag is the joint env's; on the end of an episode its info holds its own
     ``terminal_observation`` ``(V, F)`` and the joint env's ``TimeLimit.truncated``. A Monitor's
     ``episode`` entry (the joint return) is passed on in slot ``k * N`` only, so each episode is
-    counted once.
+    counted once in the training logs (``rollout/ep_rew_mean``).
+
+    A slot itself is not Monitor-wrapped (``env_is_wrapped(Monitor)`` is ``False``): SB3's
+    ``evaluate_policy`` and ``EvalCallback`` then end an episode of every slot on its done flag and
+    score it with the slot's own return (the agent's sum of r_i), so they return after
+    ``n_eval_episodes`` agent episodes. ``VecMonitor`` over an ``AgentVecEnv`` records the same
+    per-slot episodes. Under a ``VecNormalize(norm_reward=True)`` joint env the r_i are scaled and
+    clipped as R is.
 
     :param venv: a VecEnv of joint envs with ``Box(N, V, F)`` observations and
         ``MultiDiscrete([A] * N)`` actions
@@ -71,6 +80,9 @@ class AgentVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         obs, _, dones, infos = self.venv.step_wait()
         rewards = np.concatenate([np.asarray(info["agent_rewards"], dtype=np.float32) for info in infos])
+        normalizer = unwrap_vec_normalize(self.venv)
+        if normalizer is not None:  # r_i follow norm_reward exactly as R (same statistics, scale, clip)
+            rewards = normalizer.normalize_reward(rewards)
         slot_infos = [self._slot_info(info, i) for info in infos for i in range(self.n_agents)]
         return self._split_obs(obs), rewards, np.repeat(dones, self.n_agents), slot_infos
 
@@ -125,6 +137,8 @@ class AgentVecEnv(VecEnv):
         )
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        if issubclass(wrapper_class, Monitor):  # a slot has no Monitor of its own (see the class docstring)
+            return [False] * len(self._get_indices(indices))
         return self._per_slot(indices, lambda envs: self.venv.env_is_wrapped(wrapper_class, envs))
 
 

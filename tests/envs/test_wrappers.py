@@ -104,6 +104,68 @@ def test_agent_vec_env_forwards_attributes_per_slot():
     assert venv.get_attr("scenario") == ["sparse"] * 4
     masks = venv.env_method("action_mask", indices=[1, 2])
     assert len(masks) == 2 and masks[0].shape == (2, 5)
+    from gymnasium.wrappers import OrderEnforcing
     from stable_baselines3.common.monitor import Monitor
 
-    assert venv.env_is_wrapped(Monitor) == [True] * 4
+    assert venv.env_is_wrapped(OrderEnforcing) == [True] * 4  # forwarded to the joint envs
+    assert venv.env_is_wrapped(Monitor) == [False] * 4  # a slot has no Monitor of its own
+
+
+# --- SB3's evaluation tools on AgentVecEnv (timeouts: a regression fails instead of hanging CI) ---
+
+
+def _tiny_dqn(venv: AgentVecEnv) -> DQN:
+    return DQN("MlpPolicy", venv, policy_kwargs=dict(net_arch=[8]), learning_starts=0, buffer_size=200, seed=0)
+
+
+@pytest.mark.timeout(120)
+def test_evaluate_policy_returns_on_agent_vec_env_with_each_slot_episode_once():
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=5, config={**TINY, "duration": 3}))
+    model = _tiny_dqn(venv)
+    with pytest.warns(UserWarning, match="Monitor"):
+        returns, lengths = evaluate_policy(model, venv, n_eval_episodes=4, return_episode_rewards=True)
+    # 2 slots, 2 episodes each: 2 joint episodes, each slot's episode counted once with its own return
+    assert len(returns) == 4 and len(lengths) == 4
+    assert all(1 <= n <= 3 for n in lengths)
+    joint = make_joint_vec_env("sparse", n_envs=1, seed=0, config={**TINY, "duration": 3})  # DQN(seed=0) seeds venv
+    obs, expected, done = joint.reset(), np.zeros(2), False
+    while not done:  # replay the first joint episode: slot i scores agent i's sum of r_i
+        actions = model.predict(obs.reshape(2, 5, 5), deterministic=True)[0].reshape(1, 2)
+        obs, _, dones, infos = joint.step(actions)
+        expected += infos[0]["agent_rewards"]
+        done = dones[0]
+    np.testing.assert_allclose(sorted(returns[:2]), sorted(expected), rtol=1e-5)
+
+
+@pytest.mark.timeout(120)
+def test_eval_callback_and_vec_monitor_on_agent_vec_env_return(tmp_path):
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    config = {**TINY, "duration": 3}
+    venv = AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=0, config=config))
+    eval_env = VecMonitor(AgentVecEnv(make_joint_vec_env("sparse", n_envs=1, seed=9, config=config)))
+    callback = EvalCallback(eval_env, n_eval_episodes=2, eval_freq=4, log_path=str(tmp_path), verbose=0)
+    model = _tiny_dqn(venv)
+    model.learn(total_timesteps=16, callback=callback)
+    results = np.load(tmp_path / "evaluations.npz")
+    assert results["results"].shape == (2, 2)  # 8 env.step calls: two evaluations of 2 slot episodes each
+    assert results["ep_lengths"].max() <= 3
+    assert len(model.ep_info_buffer) >= 1  # the joint Monitor's entry, once per joint episode
+    assert all(entry["l"] <= 3 for entry in model.ep_info_buffer)
+
+
+def test_agent_vec_env_scales_agent_rewards_as_vec_normalize_scales_r():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    joint = VecNormalize(make_joint_vec_env("sparse", n_envs=1, seed=2, config=dict(TINY)), norm_obs=False)
+    venv = AgentVecEnv(joint)
+    venv.reset()
+    for _ in range(4):
+        _, rewards, _, infos = venv.step(np.array([1, 1]))
+        scale = np.sqrt(joint.ret_rms.var + joint.epsilon)
+        # the map VecNormalize applies to R (the same running statistics, scale and clip)
+        np.testing.assert_allclose(rewards, np.clip(infos[0]["agent_rewards"] / scale, -10, 10), rtol=1e-5)
+        assert not np.allclose(rewards, infos[0]["agent_rewards"])  # not the raw r_i
