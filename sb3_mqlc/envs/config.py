@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.validation import check_bool, check_choice, check_float, check_int, check_pair
@@ -54,6 +55,27 @@ def placement_extent(config: dict[str, Any]) -> float:
     ego = float(config["ego_spacing"]) * (12 + speed) * shrink
     human = (12 + speed) * shrink / float(config["vehicles_density"])
     return 3 * ego + 1.1 * (config["controlled_vehicles"] * ego + config["vehicles_count"] * human)
+
+
+def check_joint_action(action: Any, n_agents: int, n_actions: int) -> tuple[int, ...]:
+    """``action`` as N integers in ``[0, n_actions)``; ``ValueError`` naming the action otherwise.
+
+    :param action: one integer per controlled vehicle (a NumPy array, a list or a tuple)
+    :param n_agents: N
+    :param n_actions: actions per agent
+    """
+    try:
+        arr = np.asarray(action)
+    except ValueError:  # ragged nesting
+        arr = np.empty(0)
+    if arr.shape != (n_agents,) or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(
+            f"action must be {n_agents} integers in [0, {n_actions}) (MultiDiscrete([{n_actions}]*{n_agents})), "
+            f"got {action!r}"
+        )
+    if arr.min() < 0 or arr.max() >= n_actions:
+        raise ValueError(f"action values must lie in [0, {n_actions}), got {arr.tolist()}")
+    return tuple(int(a) for a in arr)
 
 
 def validate_env_config(config: dict[str, Any], defaults: dict[str, Any]) -> None:

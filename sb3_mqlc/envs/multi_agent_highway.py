@@ -19,7 +19,7 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
-from sb3_mqlc.envs.config import SIMULATIONS, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
+from sb3_mqlc.envs.config import SIMULATIONS, check_joint_action, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
@@ -184,15 +184,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         return obs, float(agent_rewards.sum()), terminated, truncated, info
 
     def _joint_action(self, action: Any) -> tuple[int, ...]:
-        n = self.config["controlled_vehicles"]
-        arr = np.asarray(action)
-        if arr.shape != (n,) or not np.issubdtype(arr.dtype, np.integer):
-            raise ValueError(
-                f"action must be {n} integers in [0, {N_ACTIONS}) (MultiDiscrete([5]*{n})), got {action!r}"
-            )
-        if arr.min() < 0 or arr.max() >= N_ACTIONS:
-            raise ValueError(f"action values must lie in [0, {N_ACTIONS}), got {arr.tolist()}")
-        return tuple(int(a) for a in arr)
+        return check_joint_action(action, self.config["controlled_vehicles"], N_ACTIONS)
 
     # --- reward, termination, info ---------------------------------------------------------------
     def vehicle_reward(self, vehicle: Vehicle) -> float:
