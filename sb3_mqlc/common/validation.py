@@ -237,7 +237,8 @@ def check_off_policy_kwargs(kwargs: dict[str, Any]) -> None:
         "train_freq": check_train_freq,
         "gradient_steps": check_gradient_steps,
         "target_update_interval": lambda n, v: check_int(n, v, 1),
-        "exploration_fraction": lambda n, v: check_float(n, v, 0.0, 1.0),
+        # (0, 1]: SB3's LinearSchedule divides by the fraction (0 raises ZeroDivisionError)
+        "exploration_fraction": lambda n, v: check_float(n, v, 0.0, 1.0, min_open=True),
         "exploration_initial_eps": lambda n, v: check_float(n, v, 0.0, 1.0),
         "exploration_final_eps": lambda n, v: check_float(n, v, 0.0, 1.0),
         "max_grad_norm": lambda n, v: check_float(n, v, 0.0, min_open=True),
