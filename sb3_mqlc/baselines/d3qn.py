@@ -27,6 +27,7 @@ from torch import nn
 
 from sb3_mqlc.baselines.double_dqn import DoubleDQN
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS
+from sb3_mqlc.common.validation import check_off_policy_kwargs
 from sb3_mqlc.envs.wrappers import _joint_spaces
 
 BGAP_DUELING_ARCH: dict[str, list[int]] = {"base": [256, 128], "value": [128], "advantage": [128]}
@@ -163,6 +164,7 @@ def _joint_model_shape(model: D3QN) -> tuple[int, int]:
 def make_d3qn(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> D3QN:
     """:class:`D3QN` with B-GAP's settings on the joint state of ``joint_venv`` (Discrete(5**N))."""
     kwargs = {**BGAP_DQN_KWARGS, **overrides}
+    check_off_policy_kwargs({**kwargs, "seed": seed, "verbose": verbose})  # ValueError / TypeError naming the field
     policy_kwargs = dict(kwargs.pop("policy_kwargs", {}))
     policy_kwargs.pop("net_arch", None)  # the dueling architecture replaces the plain MLP
     venv = JointActionVecEnv(joint_venv)

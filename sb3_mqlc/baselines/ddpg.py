@@ -18,6 +18,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
+from sb3_mqlc.common.validation import check_off_policy_kwargs
 from sb3_mqlc.envs.wrappers import AgentVecEnv
 
 DDPG_KWARGS: dict[str, Any] = {
@@ -83,6 +84,7 @@ def make_ddpg(
     """``model_class`` (default :class:`ArgmaxDDPG`) over ``ArgmaxActionVecEnv(AgentVecEnv(joint_venv))``
     with :data:`DDPG_KWARGS` and Gaussian action noise of sigma :data:`NOISE_SIGMA`."""
     kwargs = {**DDPG_KWARGS, **overrides}
+    check_off_policy_kwargs({**kwargs, "seed": seed, "verbose": verbose})  # ValueError / TypeError naming the field
     venv = ArgmaxActionVecEnv(AgentVecEnv(joint_venv))
     n = venv.action_space.shape[0]
     kwargs.setdefault("action_noise", NormalActionNoise(np.zeros(n), NOISE_SIGMA * np.ones(n)))

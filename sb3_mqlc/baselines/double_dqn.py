@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS
+from sb3_mqlc.common.validation import check_off_policy_kwargs
 from sb3_mqlc.envs.wrappers import AgentVecEnv
 
 
@@ -62,4 +63,5 @@ class DoubleDQN(DQN):
 def make_double_dqn(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> DoubleDQN:
     """:class:`DoubleDQN` with B-GAP's DQN settings, one network shared by every agent (AgentVecEnv)."""
     kwargs = {**BGAP_DQN_KWARGS, **overrides}
+    check_off_policy_kwargs({**kwargs, "seed": seed, "verbose": verbose})  # ValueError / TypeError naming the field
     return DoubleDQN("MlpPolicy", AgentVecEnv(joint_venv), seed=seed, verbose=verbose, **kwargs)

@@ -12,6 +12,7 @@ from typing import Any
 from stable_baselines3 import DQN
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_mqlc.common.validation import check_int, check_off_policy_kwargs
 from sb3_mqlc.envs.wrappers import AgentVecEnv
 
 BGAP_DQN_KWARGS: dict[str, Any] = {
@@ -38,10 +39,12 @@ def make_dqn(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: A
     :param overrides: any DQN keyword replacing the B-GAP default
     """
     kwargs = {**BGAP_DQN_KWARGS, **overrides}
+    check_off_policy_kwargs({**kwargs, "seed": seed, "verbose": verbose})  # ValueError / TypeError naming the field
     return DQN("MlpPolicy", AgentVecEnv(joint_venv), seed=seed, verbose=verbose, **kwargs)
 
 
 def learn_joint_steps(model: DQN, joint_steps: int, **learn_kwargs: Any) -> DQN:
     """``model.learn`` for ``joint_steps`` joint env steps (``joint_steps * N`` agent-steps)."""
+    check_int("joint_steps", joint_steps, 1)
     n_agents = model.get_env().n_agents
     return model.learn(total_timesteps=joint_steps * n_agents, **learn_kwargs)

@@ -40,6 +40,7 @@ from sb3_mqlc.common.validation import (
     check_choice,
     check_feature_wrappers,
     check_floats,
+    check_int,
     check_mqlc_kwargs,
 )
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
@@ -373,6 +374,7 @@ class MQLC(OffPolicyAlgorithm):
         progress_bar: bool = False,
     ) -> SelfMQLC:
         """Train for ``total_timesteps`` joint env steps (summed over the parallel envs)."""
+        check_int("total_timesteps", total_timesteps, 0)
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,

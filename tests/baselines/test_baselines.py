@@ -179,3 +179,32 @@ def test_ddpg_mbe_expanded_target_with_zero_horizon_is_ddpg_target():
         assert th.allclose(model.expanded_target(obs), expected)
         model.mve_horizon = 2
         assert model.expanded_target(obs).shape == (4, 1)
+
+
+@pytest.mark.parametrize("name", ["make_dqn", "make_double_dqn", "make_d3qn", "make_ddpg"])
+@pytest.mark.parametrize(
+    ("override", "error", "field"),
+    [
+        ({"learning_rate": float("nan")}, ValueError, "learning_rate"),
+        ({"learning_rate": -1e-3}, ValueError, "learning_rate"),
+        ({"gamma": float("inf")}, ValueError, "gamma"),
+        ({"batch_size": 2.5}, TypeError, "batch_size"),
+        ({"seed": -3}, ValueError, "seed"),
+    ],
+)
+def test_baseline_settings_are_validated(name, override, error, field):
+    import sb3_mqlc.baselines as baselines
+
+    make = getattr(baselines, name)
+    with pytest.raises(error, match=field):
+        make(_venv(), **{"seed": 0, **override})
+
+
+def test_negative_budgets_are_refused():
+    from sb3_mqlc import MQLC
+    from sb3_mqlc.baselines.dqn import learn_joint_steps, make_dqn
+
+    with pytest.raises(ValueError, match="joint_steps"):
+        learn_joint_steps(make_dqn(_venv(), **SMALL), -5)
+    with pytest.raises(ValueError, match="total_timesteps"):
+        MQLC("MlpPolicy", _venv(), **SMALL).learn(-5)
