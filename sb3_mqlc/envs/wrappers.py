@@ -138,7 +138,7 @@ class AgentVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         if issubclass(wrapper_class, Monitor):  # a slot has no Monitor of its own (see the class docstring)
-            return [False] * len(self._get_indices(indices))
+            return [False for _ in self._get_indices(indices)]
         return self._per_slot(indices, lambda envs: self.venv.env_is_wrapped(wrapper_class, envs))
 
 
