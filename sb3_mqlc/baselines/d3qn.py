@@ -20,6 +20,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
+from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
@@ -27,8 +28,9 @@ from torch import nn
 
 from sb3_mqlc.baselines.double_dqn import DoubleDQN
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS
+from sb3_mqlc.common.joint_actions import joint_tuple, n_joint_actions
+from sb3_mqlc.common.spaces import check_joint_spaces, flat_space
 from sb3_mqlc.common.validation import check_off_policy_kwargs
-from sb3_mqlc.envs.wrappers import _joint_spaces
 
 BGAP_DUELING_ARCH: dict[str, list[int]] = {"base": [256, 128], "value": [128], "advantage": [128]}
 """B-GAP's dueling network: shared base, then the value and the advantage streams."""
@@ -68,7 +70,7 @@ class DuelingQNetwork(QNetwork):
         self.value_head = nn.Sequential(*create_mlp(base[-1], 1, arch["value"], activation_fn))
         self.advantage_head = nn.Sequential(*create_mlp(base[-1], n_actions, arch["advantage"], activation_fn))
 
-    def forward(self, obs: th.Tensor) -> th.Tensor:
+    def forward(self, obs: PyTorchObs) -> th.Tensor:
         hidden = self.q_net(self.extract_features(obs, self.features_extractor))
         value, advantage = self.value_head(hidden), self.advantage_head(hidden)
         return value + advantage - advantage.mean(dim=1, keepdim=True)
@@ -91,8 +93,8 @@ class DuelingDQNPolicy(DQNPolicy):
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
         return DuelingQNetwork(**net_args, dueling_arch=self.dueling_arch).to(self.device)
 
-    def _get_constructor_data(self) -> dict[str, Any]:
-        return {**super()._get_constructor_data(), "dueling_arch": self.dueling_arch}
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "dueling_arch": self.dueling_arch}
 
 
 class JointActionVecEnv(VecEnvWrapper):
@@ -104,19 +106,21 @@ class JointActionVecEnv(VecEnvWrapper):
     """
 
     def __init__(self, venv: VecEnv) -> None:
-        self.n_agents, self.n_actions = _joint_spaces(venv.observation_space, venv.action_space)
-        box = venv.observation_space
-        flat = spaces.Box(low=box.low.ravel(), high=box.high.ravel(), dtype=box.dtype)
-        super().__init__(venv, observation_space=flat, action_space=spaces.Discrete(self.n_actions**self.n_agents))
-        self._powers = self.n_actions ** np.arange(self.n_agents)
+        self.n_agents, self.n_actions = check_joint_spaces(
+            venv.observation_space, venv.action_space, None, "JointActionVecEnv"
+        )
+        super().__init__(
+            venv,
+            observation_space=flat_space(venv.observation_space),  # type: ignore[arg-type]  # checked above
+            action_space=spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions)),
+        )
 
     def decode(self, index: np.ndarray) -> np.ndarray:
-        """Joint indices ``(...)`` -> per-agent actions ``(..., N)``."""
-        return (np.asarray(index, dtype=np.int64)[..., None] // self._powers) % self.n_actions
+        """Joint indices ``(...)`` -> per-agent actions ``(..., N)`` (:func:`joint_tuple`)."""
+        return joint_tuple(index, self.n_agents, self.n_actions)
 
     def reset(self) -> np.ndarray:
-        obs = self.venv.reset()
-        return obs.reshape(self.num_envs, -1)
+        return np.asarray(self.venv.reset()).reshape(self.num_envs, -1)
 
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(self.decode(np.asarray(actions).reshape(self.num_envs)))
@@ -126,7 +130,7 @@ class JointActionVecEnv(VecEnvWrapper):
         for info in infos:
             if "terminal_observation" in info:
                 info["terminal_observation"] = np.asarray(info["terminal_observation"]).ravel()
-        return obs.reshape(self.num_envs, -1), rewards, dones, infos
+        return np.asarray(obs).reshape(self.num_envs, -1), rewards, dones, infos
 
 
 class D3QN(DoubleDQN):
@@ -140,6 +144,7 @@ class D3QN(DoubleDQN):
         **DoubleDQN.policy_aliases,
         "DuelingMlpPolicy": DuelingDQNPolicy,
     }
+    n_agents: int  # N of the joint env, set by make_d3qn (saved with the model)
 
     def predict_joint_action(self, observation: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """``(N,)`` actions for one joint observation ``(N, V, F)`` (``(B, N)`` for a batch)."""
@@ -148,8 +153,7 @@ class D3QN(DoubleDQN):
         batch = obs.shape[: obs.ndim - 3]
         flat = obs.reshape(-1, int(np.prod(obs.shape[-3:])))
         index, _ = self.predict(flat, deterministic=deterministic)
-        actions = (np.asarray(index)[..., None] // n_actions ** np.arange(n_agents)) % n_actions
-        return actions.reshape(*batch, n_agents)
+        return joint_tuple(index, n_agents, n_actions).reshape(*batch, n_agents)
 
 
 def _joint_model_shape(model: D3QN) -> tuple[int, int]:
@@ -157,7 +161,8 @@ def _joint_model_shape(model: D3QN) -> tuple[int, int]:
     n_agents = int(getattr(model, "n_agents", 0))
     if n_agents < 1:
         raise ValueError("this D3QN was not built on the joint state (n_agents unknown); use predict()")
-    n_actions = round(model.action_space.n ** (1.0 / n_agents))
+    assert isinstance(model.action_space, spaces.Discrete)
+    n_actions = round(int(model.action_space.n) ** (1.0 / n_agents))
     return n_agents, n_actions
 
 

@@ -267,8 +267,9 @@ def check_mqlc_kwargs(kwargs: dict[str, Any]) -> None:
         "max_joint_actions": lambda n, v: check_int(n, v, 1),
     }
     for name, rule in rules.items():
-        if name in kwargs:
-            rule(name, kwargs[name])
+        if name not in kwargs or (name == "speed_variance_weight" and kwargs[name] is None):
+            continue  # speed_variance_weight=None: taken from urgency_kwargs
+        rule(name, kwargs[name])
     if kwargs.get("urgency_kwargs") is not None and not isinstance(kwargs["urgency_kwargs"], dict):
         raise TypeError(f"urgency_kwargs must be a dict of UrgencyConfig fields, got {kwargs['urgency_kwargs']!r}")
 

@@ -9,9 +9,9 @@
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
@@ -20,11 +20,11 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
-from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.common.validation import check_arbitration_settings
-from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
+from sb3_mqlc.common.validation import check_float, check_int
+from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
 
 
 class MQLCQNetwork(BasePolicy):
@@ -39,6 +39,7 @@ class MQLCQNetwork(BasePolicy):
     """
 
     action_space: spaces.Discrete
+    q_net: nn.Sequential
 
     def __init__(
         self,
@@ -75,6 +76,7 @@ class MQLCQNetwork(BasePolicy):
         """
         hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
         last = self.q_net[-1]
+        assert isinstance(last, nn.Linear)
         rows, cols = mask.nonzero(as_tuple=True)
         values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
         out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
@@ -117,6 +119,8 @@ class MQLCPolicy(BasePolicy):
     :param max_joint_actions: bound on the global head's size
     """
 
+    joint_table: th.Tensor  # (A^N, N) buffer: row j holds the agent actions of joint index j
+
     def __init__(
         self,
         observation_space: spaces.Box,
@@ -147,7 +151,6 @@ class MQLCPolicy(BasePolicy):
             optimizer_kwargs=optimizer_kwargs,
             normalize_images=normalize_images,
         )
-        check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES, self.n_actions)
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
@@ -157,10 +160,9 @@ class MQLCPolicy(BasePolicy):
             else dict(self.features_extractor_kwargs)
         )
         self.arbitration = arbitration
-        self.top_n = int(top_n)
-        self.urgency_threshold = float(urgency_threshold)
-        self.urgency_kwargs = dict(urgency_kwargs or {})
-        self.urgency_config = UrgencyConfig(**self.urgency_kwargs)
+        self.top_n = top_n
+        self.urgency_threshold = urgency_threshold
+        self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
         # exploration state, set by the algorithm (used only when deterministic=False)
         self.exploration_rate = 0.0
@@ -168,11 +170,49 @@ class MQLCPolicy(BasePolicy):
         self.last_arbitration: ArbitrationResult | None = None
         self.last_urgency: th.Tensor | None = None
 
-        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.agent_observation_space = agent_space(observation_space)
         self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
         self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
         self._build(lr_schedule)
+
+    # --- arbitration settings (owned here; MQLC exposes them as aliases) ---------------------
+    @property
+    def arbitration(self) -> str:
+        """``"priority" | "individual" | "global"`` (see :func:`arbitrate`); checked when set."""
+        return self._arbitration
+
+    @arbitration.setter
+    def arbitration(self, value: str) -> None:
+        self._arbitration = check_arbitration(value)
+
+    @property
+    def top_n(self) -> int:
+        """Proposals of a low-priority agent, in ``[1, n_actions]``; checked when set."""
+        return self._top_n
+
+    @top_n.setter
+    def top_n(self, value: int) -> None:
+        self._top_n = check_int("top_n", value, 1, self.n_actions)  # 2.7 is a TypeError, not 2
+
+    @property
+    def urgency_threshold(self) -> float:
+        """epsilon of Eq. 13, a finite number >= 0; checked when set."""
+        return self._urgency_threshold
+
+    @urgency_threshold.setter
+    def urgency_threshold(self, value: float) -> None:
+        self._urgency_threshold = check_float("urgency_threshold", value, 0.0)
+
+    @property
+    def urgency_kwargs(self) -> dict[str, Any]:
+        """The :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields given; setting them rebuilds
+        :attr:`urgency_config` (and so validates them)."""
+        return dict(self._urgency_kwargs)
+
+    @urgency_kwargs.setter
+    def urgency_kwargs(self, value: dict[str, Any]) -> None:
+        self.urgency_config = UrgencyConfig(**value)
+        self._urgency_kwargs = dict(value)
 
     # --- networks --------------------------------------------------------------------------------
     def _build(self, lr_schedule: Schedule) -> None:
@@ -242,7 +282,7 @@ class MQLCPolicy(BasePolicy):
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
-            None if self.arbitration == "individual" else (lambda allowed: self._global_q_values(obs, allowed)),
+            None if self.arbitration == "individual" else partial(self._global_q_values, obs),
             arbitration=self.arbitration,
             top_n=self.top_n,
             urgency_threshold=self.urgency_threshold,
@@ -298,7 +338,6 @@ class MlpPolicy(MQLCPolicy):
         observation_space: spaces.Box,
         action_space: spaces.MultiDiscrete,
         lr_schedule: Schedule,
-        *args: Any,
         features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
         **kwargs: Any,
     ) -> None:
@@ -306,7 +345,6 @@ class MlpPolicy(MQLCPolicy):
             observation_space,
             action_space,
             lr_schedule,
-            *args,
             features_extractor_class=features_extractor_class,
             **kwargs,
         )

@@ -11,7 +11,7 @@ from stable_baselines3 import DQN
 from sb3_mqlc.common.joint_actions import joint_index, joint_tuple
 from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.envs.wrappers import AgentVecEnv, JointActionWrapper
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 def test_agent_vec_env_shapes_rewards_and_simultaneous_ends():
@@ -140,6 +140,7 @@ def test_evaluate_policy_returns_on_agent_vec_env_with_each_slot_episode_once():
 
 
 @pytest.mark.timeout(120)
+@pytest.mark.filterwarnings("ignore:Training and eval env")  # VecMonitor around the eval env only
 def test_eval_callback_and_vec_monitor_on_agent_vec_env_return(tmp_path):
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sb3_mqlc import MQLC, QCOMBO
-from tests.mqlc.conftest import SMALL_NETS, make_tiny_env
+from tests.helpers import SMALL_NETS, make_tiny_env
 
 NAN, INF = math.nan, math.inf
 ENV = make_tiny_env(duration=4)

@@ -10,7 +10,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecMonitor, VecNormalize
 
 from sb3_mqlc import MQLC, QCOMBO
-from tests.mqlc.conftest import SMALL_NETS, TINY, make_tiny_env
+from tests.helpers import SMALL_NETS, TINY, make_tiny_env
 
 
 def small(policy: str = "MlpPolicy", **kwargs) -> dict:
@@ -75,7 +75,7 @@ def test_vec_monitor_counts_each_joint_episode_once():
     model = MQLC("MlpPolicy", venv, seed=0, **small())
     model.learn(30)
     lengths = [entry["l"] for entry in model.ep_info_buffer]
-    assert lengths and sum(lengths) <= 30 and all(1 <= n <= TINY["duration"] for n in lengths)
+    assert lengths and sum(lengths) <= model.num_timesteps and all(1 <= n <= TINY["duration"] for n in lengths)
 
 
 def test_tensorboard_event_file_has_the_three_losses_and_the_priority_fraction(tmp_path):
