@@ -120,9 +120,25 @@ def _assert_named(exc: Exception, keys: list[str]) -> None:
     assert any(key in str(exc) for key in keys), f"{exc!r} names none of {keys}"
 
 
+def _plausible(key: str) -> st.SearchStrategy:
+    """Values near the default of ``key`` (mostly valid), so that many examples build an env."""
+    default = {**MultiAgentHighwayEnv.default_config(), **SMALL}[key]
+    if isinstance(default, bool):
+        return st.booleans()
+    if isinstance(default, int):
+        return st.integers(max(default - 2, 0), default + 3)
+    if isinstance(default, float):
+        return st.floats(0.5 * default, 1.5 * default) if default > 0 else st.floats(-2.0, 2.0)
+    if isinstance(default, list):
+        return st.lists(st.floats(0.0, 40.0), min_size=2, max_size=2).map(sorted)
+    return st.just(default)
+
+
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-@given(overrides=st.dictionaries(st.sampled_from(KEYS), WILD, max_size=3), seed=st.integers(0, 2**31))
-def test_any_config_gives_a_working_env_or_a_clear_error(overrides, seed):
+@given(data=st.data(), seed=st.integers(0, 2**31))
+def test_any_config_gives_a_working_env_or_a_clear_error(data, seed):
+    keys = data.draw(st.lists(st.sampled_from(KEYS), max_size=3, unique=True), label="keys")
+    overrides = {key: data.draw(st.one_of(_plausible(key), _plausible(key), WILD), label=key) for key in keys}
     config = {**SMALL, **overrides}
     try:
         env = MultiAgentHighwayEnv("sparse", config)
