@@ -17,7 +17,9 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack, VecNormalize
 
 MAX_SEED = 2**32 - 1
 """NumPy's seed bound (``np.random.seed`` rejects larger values)."""
@@ -297,9 +299,6 @@ def check_feature_wrappers(env: Any, algo: str) -> None:
     """
     if env is None:
         return
-    import gymnasium as gym
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecFrameStack, VecNormalize
-
     wrapper = env
     while isinstance(wrapper, VecEnvWrapper):
         if isinstance(wrapper, VecNormalize) and wrapper.norm_obs:

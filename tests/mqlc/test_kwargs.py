@@ -98,7 +98,7 @@ KEYS = [
 ]
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     kwargs=st.dictionaries(st.sampled_from(KEYS), WILD, max_size=3),
     exploration=st.sampled_from(["epsilon", "boltzmann"]),
