@@ -23,6 +23,7 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table,
 from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
+from sb3_mqlc.common.validation import check_float, check_int
 from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
 
 
@@ -176,7 +177,7 @@ class MQLCPolicy(BasePolicy):
         )
         self.arbitration = arbitration
         self.top_n = top_n
-        self.urgency_threshold = float(urgency_threshold)
+        self.urgency_threshold = urgency_threshold
         self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
         # exploration state, set by the algorithm (used only when deterministic=False)
@@ -207,9 +208,16 @@ class MQLCPolicy(BasePolicy):
 
     @top_n.setter
     def top_n(self, value: int) -> None:
-        if not 1 <= int(value) <= self.n_actions:
-            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {value!r}")
-        self._top_n = int(value)
+        self._top_n = check_int("top_n", value, 1, self.n_actions)  # 2.7 is a TypeError, not 2
+
+    @property
+    def urgency_threshold(self) -> float:
+        """epsilon of Eq. 13, a finite number >= 0; checked when set."""
+        return self._urgency_threshold
+
+    @urgency_threshold.setter
+    def urgency_threshold(self, value: float) -> None:
+        self._urgency_threshold = check_float("urgency_threshold", value, 0.0)
 
     @property
     def urgency_kwargs(self) -> dict[str, Any]:

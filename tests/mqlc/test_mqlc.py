@@ -174,7 +174,7 @@ def test_policy_owns_arbitration_settings_and_the_algorithm_aliases_them(tiny_en
     assert (model.policy.arbitration, model.policy.top_n, model.policy.urgency_threshold) == ("global", 3, 0.5)
     model.top_n, model.urgency_threshold = 1, 2.0
     assert (model.policy.top_n, model.policy.urgency_threshold) == (1, 2.0)
-    with pytest.raises(ValueError, match=r"top_n must be in \[1, 5\], got 9"):
+    with pytest.raises(ValueError, match=r"top_n must be an integer in \[1, 5\], got 9"):
         model.top_n = 9
     with pytest.raises(ValueError, match="arbitration must be one of"):
         model.set_arbitration("vote")
