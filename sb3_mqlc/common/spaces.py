@@ -9,9 +9,12 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, n_joint_actions
 
 
 def check_joint_spaces(
-    observation_space: spaces.Space, action_space: spaces.Space, max_joint_actions: int = MAX_JOINT_ACTIONS
+    observation_space: spaces.Space, action_space: spaces.Space, max_joint_actions: int | None = MAX_JOINT_ACTIONS
 ) -> tuple[int, int]:
     """Validate a multi-agent env's spaces for MQLC and return ``(n_agents, n_actions)``.
+
+    :param max_joint_actions: bound on ``n_actions ** N`` (a global head with one output per joint
+        action); ``None``: no bound (VDN, QMIX, MQLC's action-input global head)
 
     :raises TypeError: the action space is not ``MultiDiscrete`` or the observation not a ``Box``
     :raises ValueError: unequal or multi-dimensional action sizes, an observation that is not
@@ -36,7 +39,7 @@ def check_joint_spaces(
             f"space), got shape {observation_space.shape}"
         )
     size = n_joint_actions(n_agents, n_actions)
-    if size > max_joint_actions:
+    if max_joint_actions is not None and size > max_joint_actions:
         raise ValueError(
             f"the global Q head would have {n_actions}^{n_agents} = {size} outputs, above the bound "
             f"max_joint_actions={max_joint_actions} (e.g. at most 6 agents with 5 actions); "

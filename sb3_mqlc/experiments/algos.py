@@ -13,6 +13,8 @@ module imports no algorithm package.
 | ``double-dqn`` | Double DQN | :class:`~sb3_mqlc.baselines.DoubleDQN` | per agent |
 | ``d3qn`` | D3QN | :class:`~sb3_mqlc.baselines.D3QN` | joint state, ``Discrete(5**N)`` |
 | ``qcombo`` | QCOMBO | :class:`~sb3_mqlc.mqlc.QCOMBO` | joint |
+| ``vdn`` | (not in the paper) | :class:`~sb3_mqlc.vdn.VDN`, ``"MlpPolicy"`` as QCOMBO | joint |
+| ``qmix`` | (not in the paper) | :class:`~sb3_mqlc.qmix.QMIX`, ``"MlpPolicy"`` as QCOMBO | joint |
 | ``mqlc`` | MQLC | :class:`~sb3_mqlc.mqlc.MQLC` + intention ``gcn_gru`` | joint |
 | ``mqlc-no-intention`` ... | Table 8 ablations | MQLC with one switch turned | joint |
 | ``mqlc-lstm``, ``mqlc-cv`` | Table 9 | MQLC with the LSTM / constant-velocity predictor | joint |
@@ -125,6 +127,26 @@ def _mqlc_family(
     return factory
 
 
+def _decomposition_spec(label: str, algo: str) -> Callable[[], AlgoSpec]:
+    """A lazy spec of VDN or QMIX: QCOMBO's network (``"MlpPolicy"``) and no intention, so the rows
+    differ from QCOMBO's only in how the agents' values are combined; ``hyperparams`` may set
+    ``policy``."""
+
+    def factory() -> AlgoSpec:
+        from sb3_mqlc.qmix import QMIX
+        from sb3_mqlc.vdn import VDN
+
+        cls = QMIX if algo == "qmix" else VDN
+
+        def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
+            kwargs = dict(hp)
+            return cls(kwargs.pop("policy", "MlpPolicy"), venv, seed=seed, **kwargs)
+
+        return AlgoSpec(build, False, cls, label=label)
+
+    return factory
+
+
 ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "random": _random_spec,
     "ddpg": _ddpg_spec,
@@ -133,6 +155,8 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "double-dqn": _double_dqn_spec,
     "d3qn": _d3qn_spec,
     "qcombo": _mqlc_family("QCOMBO", algo="qcombo", intention=None),
+    "vdn": _decomposition_spec("VDN", "vdn"),
+    "qmix": _decomposition_spec("QMIX", "qmix"),
     "mqlc": _mqlc_family("MQLC"),
     # Table 8 ablations: one switch each
     "mqlc-no-intention": _mqlc_family("MQLC without intention", intention=None),
@@ -145,8 +169,8 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
 }
 """Lazy factories of every algorithm, keyed by the name the CLI uses."""
 
-COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
-"""Table 5's rows."""
+COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "vdn", "qmix", "mqlc")
+"""Table 5's rows, plus VDN and QMIX beside QCOMBO (not in the paper)."""
 
 ABLATION_ALGOS = ("mqlc", "mqlc-no-intention", "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority")
 """Table 8's rows."""

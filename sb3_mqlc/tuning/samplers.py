@@ -11,6 +11,8 @@ What is searched (see ``docs/tuning.md``):
 - MQLC: lr_ind (``learning_rate``), lr_glo (``global_learning_rate``), lambda (``reg_coef``), the
   urgency threshold epsilon (``urgency_threshold``), alpha (``speed_variance_weight``), gamma,
   top-n, batch size, buffer size, target update interval and the exploration rule and its schedule;
+- VDN / QMIX: gamma, learning rate, batch size, buffer size, target update interval and the
+  epsilon schedule (MQLC's ranges); QMIX also the mixer's width (``mixer_kwargs.embed_dim``);
 - DQN (SB3's DQN through AgentVecEnv, the baseline): rl-zoo3's DQN space (gamma, learning rate,
   batch size, train frequency and gradient steps, epsilon schedule, target update interval, net
   size) plus the buffer size, with ranges matched to MQLC's where both have the knob.
@@ -140,11 +142,63 @@ def sample_qcombo_params(
     return sample_mqlc_params(trial, n_actions, n_envs, {**additional_args, "arbitration": False})
 
 
+MIXER_EMBED_DIMS = (16, 32, 64)
+"""QMIX mixing-layer widths searched (PyMARL's 32 in the middle)."""
+
+
+def convert_vdn_params(params: dict[str, Any]) -> dict[str, Any]:
+    """VDN / QMIX keyword arguments from the raw values :func:`sample_vdn_params` suggests."""
+    out: dict[str, Any] = {}
+    _gamma_batch(params, out)
+    for key in (
+        "learning_rate",
+        "buffer_size",
+        "target_update_interval",
+        "exploration_fraction",
+        "exploration_final_eps",
+    ):
+        out[key] = params[key]
+    if "mixer_embed_dim" in params:  # QMIX only
+        out["policy_kwargs"] = {"mixer_kwargs": {"embed_dim": params["mixer_embed_dim"]}}
+    return out
+
+
+def sample_vdn_params(
+    trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict[str, Any]
+) -> dict[str, Any]:
+    """Sampler for VDN (MQLC's ranges for the knobs both have); ``additional_args["mixer"] = True``
+    adds QMIX's mixer width."""
+    params: dict[str, Any] = {
+        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.01, 0.5, log=True),
+        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 5e-3, log=True),
+        "batch_size_pow": trial.suggest_int("batch_size_pow", 4, 7),
+        "buffer_size": trial.suggest_categorical("buffer_size", list(BUFFER_SIZES)),
+        "target_update_interval": trial.suggest_int("target_update_interval", 10, 2000, log=True),
+        "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.6),
+        "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.2),
+    }
+    if additional_args.get("mixer", False):
+        params["mixer_embed_dim"] = trial.suggest_categorical("mixer_embed_dim", list(MIXER_EMBED_DIMS))
+    hyperparams = convert_vdn_params(params)
+    trial.set_user_attr("gamma", hyperparams["gamma"])
+    trial.set_user_attr("batch_size", hyperparams["batch_size"])
+    return hyperparams
+
+
+def sample_qmix_params(
+    trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict[str, Any]
+) -> dict[str, Any]:
+    """Sampler for QMIX: VDN's space plus the mixing layer's width."""
+    return sample_vdn_params(trial, n_actions, n_envs, {**additional_args, "mixer": True})
+
+
 Sampler = Callable[[optuna.Trial, int, int, dict[str, Any]], dict[str, Any]]
 
 HYPERPARAMS_SAMPLER: dict[str, Sampler] = {
     "mqlc": sample_mqlc_params,
     "qcombo": sample_qcombo_params,
+    "vdn": sample_vdn_params,
+    "qmix": sample_qmix_params,
     "dqn": sample_dqn_params,
     "double-dqn": sample_dqn_params,
     # MQLC's ablations and predictor variants share MQLC's space; without global decision, QCOMBO's
@@ -159,6 +213,8 @@ HYPERPARAMS_SAMPLER: dict[str, Sampler] = {
 HYPERPARAMS_CONVERTER: dict[str, Callable[[dict[str, Any]], dict[str, Any]]] = {
     "mqlc": convert_mqlc_params,
     "qcombo": convert_mqlc_params,
+    "vdn": convert_vdn_params,
+    "qmix": convert_vdn_params,
     "dqn": convert_dqn_params,
     "double-dqn": convert_dqn_params,
     **{

@@ -109,4 +109,6 @@ def test_torchrl_collects_a_rollout_equal_to_the_parallel_env():
         assert bool(td["av", "action_mask"][t].gather(1, actions[:, None]).all())  # masked sampling
         obs, rewards, _, _, _ = replay.step({f"av_{i}": int(actions[i]) for i in range(2)})
         np.testing.assert_allclose(td["next", "state"][t].numpy(), replay.state())
-        np.testing.assert_allclose(td["next", "av", "reward"][t, :, 0].numpy(), [rewards["av_0"], rewards["av_1"]], rtol=1e-6)
+        np.testing.assert_allclose(
+            td["next", "av", "reward"][t, :, 0].numpy(), [rewards["av_0"], rewards["av_1"]], rtol=1e-6
+        )

@@ -31,7 +31,7 @@ def test_every_sampler_names_a_known_algorithm():
     assert set(HYPERPARAMS_CONVERTER) >= set(HYPERPARAMS_SAMPLER)
 
 
-@pytest.mark.parametrize("algo", ["mqlc", "qcombo", "dqn"])
+@pytest.mark.parametrize("algo", ["mqlc", "qcombo", "dqn", "vdn", "qmix"])
 def test_samples_are_plain_yaml_and_convertible(algo):
     for hyperparams, params in _sampled(algo, 8):
         assert yaml.safe_load(yaml.safe_dump(hyperparams)) == hyperparams
@@ -72,5 +72,22 @@ def test_sampled_kwargs_build_the_models():
         for hyperparams, _ in _sampled("dqn", 3, seed=1):
             model = make_dqn(venv, seed=0, **hyperparams)
             assert model.batch_size == hyperparams["batch_size"]
+    finally:
+        venv.close()
+
+
+def test_vdn_qmix_samples_build_the_compare_rows():
+    from sb3_mqlc.experiments.algos import get_algo
+
+    venv = make_joint_vec_env("sparse", n_envs=1, seed=0, config=dict(TINY))
+    try:
+        for algo in ("vdn", "qmix"):
+            for hyperparams, _ in _sampled(algo, 2, seed=2):
+                model = get_algo(algo).build(venv, 0, hyperparams)
+                assert type(model).__name__ == algo.upper() and model.batch_size == hyperparams["batch_size"]
+                if algo == "qmix":
+                    assert model.mixer.embed_dim == hyperparams["policy_kwargs"]["mixer_kwargs"]["embed_dim"]
+                else:
+                    assert "policy_kwargs" not in hyperparams
     finally:
         venv.close()

@@ -1,0 +1,197 @@
+"""VDN policies: MQLC's individual Q network (shared by all agents) and a mixer of the agents' Q values.
+
+- Individual Q_theta(o_i, .) -> 5 values: :class:`~sb3_mqlc.mqlc.policies.MQLCQNetwork` with the
+  same extractors as MQLC (``"MultiAgentHighway"``: h_sur + h_env + h_ori; ``"MlpPolicy"``: h_ori).
+- Mixer ``Q_tot(s, a) = mix(Q_theta(o_1, a_1), ..., Q_theta(o_N, a_N); s)``: for VDN the sum
+  (:class:`VDNMixer`, Sunehag et al. 2018); QMIX's monotonic mixer lives in ``sb3_mqlc.qmix``.
+- Acting is decentralised: each agent takes the argmax of its own Q_theta (epsilon-greedy during
+  collection, through :func:`~sb3_mqlc.mqlc.arbitration.arbitrate` in ``"individual"`` mode).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
+from sb3_mqlc.mqlc.arbitration import arbitrate
+from sb3_mqlc.mqlc.policies import MQLCQNetwork
+
+
+class VDNMixer(nn.Module):
+    """VDN's mixer: ``Q_tot = sum_i Q_i`` (no parameters; the state is not used).
+
+    :param n_agents: N
+    :param state_dim: size of the flattened joint observation (unused)
+    """
+
+    def __init__(self, n_agents: int, state_dim: int) -> None:
+        super().__init__()
+        self.n_agents, self.state_dim = n_agents, state_dim
+
+    def forward(self, agent_qs: th.Tensor, state: th.Tensor) -> th.Tensor:
+        """``(B, 1)`` total Q of ``(B, N)`` agent Q values."""
+        return agent_qs.sum(dim=1, keepdim=True)
+
+
+class VDNPolicy(BasePolicy):
+    """The individual Q network (+ target), a mixer (+ target) and one optimiser over both.
+
+    :param observation_space: joint ``Box(N, V, F)``
+    :param action_space: ``MultiDiscrete([5] * N)``
+    :param lr_schedule: learning-rate schedule of the optimiser
+    :param net_arch: hidden layers of the Q head after the features (MQLC's Table 2: none)
+    :param activation_fn: activation of those hidden layers
+    :param features_extractor_class: extractor of the individual network (``MQLCExtractor`` or
+        ``HOriExtractor``)
+    :param features_extractor_kwargs: its kwargs
+    :param mixer_class: the mixer (:class:`VDNMixer`; QMIX's ``QMixer``)
+    :param mixer_kwargs: its kwargs beyond ``n_agents`` and ``state_dim``
+    :param normalize_images: unused (observations are not images)
+    :param optimizer_class: optimiser of the individual network and the mixer
+    :param optimizer_kwargs: its kwargs, excluding the learning rate
+    """
+
+    mixer_class_default: type[nn.Module] = VDNMixer
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.MultiDiscrete,
+        lr_schedule: Schedule,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        features_extractor_class: type[BaseFeaturesExtractor] = MQLCExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        mixer_class: type[nn.Module] | None = None,
+        mixer_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = False,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, None)
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            normalize_images=normalize_images,
+        )
+        self.net_arch = net_arch
+        self.activation_fn = activation_fn
+        self.mixer_class = mixer_class or self.mixer_class_default
+        self.mixer_kwargs = dict(mixer_kwargs or {})
+        self.state_dim = int(np.prod(observation_space.shape))
+        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
+        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.exploration_rate = 0.0  # epsilon, set by the algorithm (used only when deterministic=False)
+        self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        self.individual_q = self.make_individual_q()
+        self.individual_q_target = self.make_individual_q()
+        self.individual_q_target.load_state_dict(self.individual_q.state_dict())
+        self.individual_q_target.set_training_mode(False)
+        self.mixer = self.make_mixer()
+        self.mixer_target = self.make_mixer()
+        self.mixer_target.load_state_dict(self.mixer.state_dict())
+        self.mixer_target.train(False)
+        self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
+            [*self.individual_q.parameters(), *self.mixer.parameters()], lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+
+    def make_individual_q(self) -> MQLCQNetwork:
+        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
+        extractor = self.features_extractor_class(self.agent_observation_space, **self.features_extractor_kwargs)
+        return MQLCQNetwork(
+            self.agent_observation_space,
+            spaces.Discrete(self.n_actions),
+            extractor,
+            extractor.features_dim,
+            self.net_arch,
+            self.activation_fn,
+            normalize_images=self.normalize_images,
+        ).to(self.device)
+
+    def make_mixer(self) -> nn.Module:
+        """A fresh mixer over N agent values and the flattened joint observation."""
+        return self.mixer_class(self.n_agents, self.state_dim, **self.mixer_kwargs).to(self.device)
+
+    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
+        net = self.individual_q_target if target else self.individual_q
+        batch = obs.shape[0]
+        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
+
+    def mix(self, agent_qs: th.Tensor, obs: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, 1)`` Q_tot from ``(B, N)`` agent values and the ``(B, N, V, F)`` joint observation."""
+        mixer = self.mixer_target if target else self.mixer
+        return mixer(agent_qs, obs.reshape(obs.shape[0], -1))
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        assert isinstance(obs, th.Tensor)
+        q_values = self.individual_q_values(obs.float())
+        no_urgency = th.zeros(q_values.shape[:2], device=q_values.device)
+        exploration_rate = 0.0 if deterministic else self.exploration_rate
+        return arbitrate(
+            q_values, no_urgency, None, arbitration="individual", exploration_rate=exploration_rate
+        ).actions
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.individual_q.set_training_mode(mode)
+        self.mixer.train(mode)
+        self.training = mode
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+            lr_schedule=self._dummy_schedule,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            features_extractor_class=self.features_extractor_class,
+            features_extractor_kwargs=self.features_extractor_kwargs,
+            mixer_class=self.mixer_class,
+            mixer_kwargs=self.mixer_kwargs,
+        )
+        return data
+
+
+MultiAgentHighwayPolicy = VDNPolicy
+"""MQLC's individual network (h_sur + h_env + h_ori) with VDN's sum (alias ``"MultiAgentHighway"``)."""
+
+
+class MlpPolicy(VDNPolicy):
+    """The individual network over the flattened observation only (h_ori; alias ``"MlpPolicy"``)."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.MultiDiscrete,
+        lr_schedule: Schedule,
+        *args: Any,
+        features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            *args,
+            features_extractor_class=features_extractor_class,
+            **kwargs,
+        )

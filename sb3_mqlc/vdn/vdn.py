@@ -1,0 +1,228 @@
+"""VDN: Value-Decomposition Networks (Sunehag et al. 2018), as a Stable-Baselines3 off-policy algorithm.
+
+``Q_tot(s, a) = mix(Q_theta(o_1, a_1), ..., Q_theta(o_N, a_N); s)`` trained on the global reward R
+with one TD loss; the agents act on their own Q_theta. VDN's mix is the sum; QMIX
+(:class:`~sb3_mqlc.qmix.QMIX`) is this algorithm with a monotonic mixing network. Same env, joint
+replay buffer, individual network and extractors as MQLC. See ``docs/vdn_qmix.md``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_name, polyak_update
+from torch.nn import functional as F
+
+from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
+from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.vdn.policies import MlpPolicy, MultiAgentHighwayPolicy, VDNPolicy
+
+SelfVDN = TypeVar("SelfVDN", bound="VDN")
+
+
+class VDN(OffPolicyAlgorithm):
+    """Value decomposition: one TD loss on ``Q_tot = mix(Q_1, ..., Q_N; s)`` with the global reward.
+
+    ``loss = mean_b (R + gamma (1 - d) mix^(max_a Q̂_theta(o'_1, a), ..., max_a Q̂_theta(o'_N, a); s')
+    - mix(Q_theta(o_1, a_1), ..., Q_theta(o_N, a_N); s))^2`` (hats: target networks). Defaults are
+    MQLC's (the paper's Table 3 values for the individual network) so the rows compare at equal
+    settings.
+
+    :param policy: ``"MultiAgentHighway"`` (MQLC's h_sur + h_env + h_ori), ``"MlpPolicy"`` (h_ori
+        only) or a :class:`~sb3_mqlc.vdn.policies.VDNPolicy` subclass
+    :param env: the multi-agent env (``MultiDiscrete([5] * N)`` actions, ``Box(N, V, F)``
+        observations), a VecEnv of them, or a registered env id
+    :param learning_rate: learning rate of the individual network and the mixer (float or schedule)
+    :param buffer_size: joint transitions kept in the replay buffer
+    :param learning_starts: joint steps of random actions before learning starts
+    :param batch_size: joint transitions per gradient step
+    :param tau: soft update coefficient of the targets (1: hard update)
+    :param gamma: discount factor
+    :param train_freq: update the model every ``train_freq`` env steps (or ``(n, "episode")``)
+    :param gradient_steps: gradient steps per update (-1: as many as env steps collected)
+    :param replay_buffer_class: replay buffer class (default :class:`JointReplayBuffer`)
+    :param replay_buffer_kwargs: its kwargs
+    :param optimize_memory_usage: SB3's memory-efficient replay buffer
+    :param target_update_interval: update the target networks every this many env steps
+    :param exploration_fraction: fraction of the training over which epsilon decays
+    :param exploration_initial_eps: initial epsilon (per agent)
+    :param exploration_final_eps: final epsilon
+    :param max_grad_norm: gradient clipping (individual network and mixer together)
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard log folder
+    :param policy_kwargs: kwargs of the policy (extractors, net_arch, mixer_kwargs, optimiser)
+    :param verbose: 0, 1 or 2
+    :param seed: random seed
+    :param device: ``"cpu"``, ``"cuda"`` or ``"auto"``
+    :param _init_setup_model: build the networks now
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MultiAgentHighway": MultiAgentHighwayPolicy,
+        "MlpPolicy": MlpPolicy,
+    }
+    policy: VDNPolicy
+    replay_buffer: JointReplayBuffer
+    exploration_schedule: Schedule
+
+    def __init__(
+        self,
+        policy: str | type[VDNPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 5e-4,
+        buffer_size: int = 15_000,
+        learning_starts: int = 100,
+        batch_size: int = 32,
+        tau: float = 1.0,
+        gamma: float = 0.8,
+        train_freq: int | tuple[int, str] = 4,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        target_update_interval: int = 50,
+        exploration_fraction: float = 0.3,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        max_grad_norm: float = 10.0,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=None,
+            replay_buffer_class=replay_buffer_class or JointReplayBuffer,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=None,  # checked below, with ValueError / TypeError
+            support_multi_env=True,
+        )
+        if getattr(self, "action_space", None) is not None:  # unset when loading without an env
+            check_joint_spaces(self.observation_space, self.action_space, None)
+        if target_update_interval < 1:
+            raise ValueError(f"target_update_interval must be >= 1, got {target_update_interval!r}")
+        self.target_update_interval = target_update_interval
+        self.exploration_fraction = exploration_fraction
+        self.exploration_initial_eps = exploration_initial_eps
+        self.exploration_final_eps = exploration_final_eps
+        self.max_grad_norm = max_grad_norm
+        self._n_calls = 0
+        self.exploration_rate = 0.0
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.individual_q = self.policy.individual_q
+        self.individual_q_target = self.policy.individual_q_target
+        self.mixer = self.policy.mixer
+        self.mixer_target = self.policy.mixer_target
+        self._online = [*self.individual_q.parameters(), *self.mixer.parameters()]
+        self._target = [*self.individual_q_target.parameters(), *self.mixer_target.parameters()]
+        self.batch_norm_stats = get_parameters_by_name(self.individual_q, ["running_"])
+        self.batch_norm_stats_target = get_parameters_by_name(self.individual_q_target, ["running_"])
+        self.exploration_schedule = LinearSchedule(
+            self.exploration_initial_eps, self.exploration_final_eps, self.exploration_fraction
+        )
+
+    def _on_step(self) -> None:
+        """Target updates every ``target_update_interval`` env steps; epsilon schedule."""
+        self._n_calls += 1
+        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            polyak_update(self._online, self._target, self.tau)
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+        self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
+        self.policy.exploration_rate = self.exploration_rate
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def compute_losses(self, data: JointReplayBufferSamples) -> dict[str, th.Tensor]:
+        """The TD loss of ``Q_tot`` on one batch of joint transitions (``loss``; ``q_tot``: its mean)."""
+        dones = data.dones.reshape(-1, 1)
+        with th.no_grad():
+            next_max = self.policy.individual_q_values(data.next_observations, target=True).max(dim=-1).values
+            next_tot = self.policy.mix(next_max, data.next_observations, target=True)  # (B, 1)
+            target = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_tot
+        q_taken = self.policy.individual_q_values(data.observations).gather(2, data.actions.long().unsqueeze(-1))
+        q_tot = self.policy.mix(q_taken.squeeze(-1), data.observations)  # (B, 1)
+        return {"loss": F.mse_loss(q_tot, target), "q_tot": q_tot.mean().detach()}
+
+    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        logs: dict[str, list[float]] = {"loss": [], "q_tot": []}
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[arg-type]
+            losses = self.compute_losses(data)  # type: ignore[arg-type]
+            self.policy.optimizer.zero_grad()
+            losses["loss"].backward()
+            th.nn.utils.clip_grad_norm_(self._online, self.max_grad_norm)
+            self.policy.optimizer.step()
+            for key, value in losses.items():
+                logs[key].append(value.item())
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", float(np.mean(values)))
+
+    def learn(
+        self: SelfVDN,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfVDN:
+        """Train for ``total_timesteps`` joint env steps (summed over the parallel envs).
+
+        ``tb_log_name`` defaults to the class name (``"VDN"``, ``"QMIX"``).
+        """
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name or type(self).__name__,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),
+            "individual_q",
+            "individual_q_target",
+            "mixer",
+            "mixer_target",
+            "_online",
+            "_target",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "policy.optimizer"], []
