@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import NamedTuple
 
+import numpy as np
 import torch as th
 from torch import nn
 
@@ -76,6 +77,33 @@ def arbitrate(
     batch, n_agents, n_actions = individual_q.shape
     device = individual_q.device
     high = urgency_values > urgency_threshold
+    scores, explore, boltzmann = _agent_scores(individual_q, exploration_rate, temperature)
+
+    if arbitration == "individual":
+        actions = scores.argmax(dim=-1)
+        candidates = nn.functional.one_hot(actions, n_actions).bool()
+        return ArbitrationResult(actions, high, candidates)
+
+    if joint_table is None:
+        joint_table = joint_action_table(n_agents, n_actions, device)
+    candidates = _proposals(scores, high, explore, arbitration, top_n, boltzmann)
+    agent_index = th.arange(n_agents, device=device).unsqueeze(0)
+    allowed = candidates[:, agent_index, joint_table].all(dim=-1)  # (B, A^N): in the product?
+    q_joint = global_q(allowed) if callable(global_q) else global_q
+    if q_joint is None:
+        raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
+    if arbitration == "global" and boltzmann:
+        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)  # type: ignore[operator]
+    best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
+    return ArbitrationResult(joint_table[best], high, candidates)
+
+
+def _agent_scores(
+    individual_q: th.Tensor, exploration_rate: float, temperature: float | None
+) -> tuple[th.Tensor, th.Tensor, bool]:
+    """Each agent's action scores (greedy, Boltzmann-Gumbel or epsilon-random) and who explores."""
+    batch, n_agents, _ = individual_q.shape
+    device = individual_q.device
     boltzmann = temperature is not None and temperature > 0
     explore = th.zeros(batch, n_agents, dtype=th.bool, device=device)
     if boltzmann:
@@ -85,36 +113,128 @@ def arbitrate(
         if exploration_rate > 0:
             explore = th.rand(batch, n_agents, device=device) < exploration_rate
             scores = th.where(explore.unsqueeze(-1), th.rand(scores.shape, device=device), scores)
+    return scores, explore, boltzmann
 
-    if arbitration == "individual":
-        actions = scores.argmax(dim=-1)
-        candidates = nn.functional.one_hot(actions, n_actions).bool()
-        return ArbitrationResult(actions, high, candidates)
 
-    if joint_table is None:
-        joint_table = joint_action_table(n_agents, n_actions, device)
+def _proposals(
+    scores: th.Tensor, high: th.Tensor, explore: th.Tensor, arbitration: str, top_n: int, boltzmann: bool
+) -> th.Tensor:
+    """``(B, N, A)`` bool: the actions each agent proposes to the global Q (``"priority"``/``"global"``)."""
     if arbitration == "priority":
         ranks = scores.argsort(dim=-1, descending=True).argsort(dim=-1)  # 0 = best
         k = th.where(high, 1, int(top_n)).unsqueeze(-1)
-        candidates = ranks < k
-    elif boltzmann:
-        candidates = th.ones_like(scores, dtype=th.bool)
-    else:
-        candidates = th.where(
-            explore.unsqueeze(-1),
-            nn.functional.one_hot(scores.argmax(dim=-1), n_actions).bool(),
-            th.ones_like(scores, dtype=th.bool),
-        )
+        return ranks < k
+    if boltzmann:
+        return th.ones_like(scores, dtype=th.bool)
+    return th.where(
+        explore.unsqueeze(-1),
+        nn.functional.one_hot(scores.argmax(dim=-1), scores.shape[-1]).bool(),
+        th.ones_like(scores, dtype=th.bool),
+    )
 
-    agent_index = th.arange(n_agents, device=device).unsqueeze(0)
-    allowed = candidates[:, agent_index, joint_table].all(dim=-1)  # (B, A^N): in the product?
-    q_joint = global_q(allowed) if callable(global_q) else global_q
-    if q_joint is None:
+
+DEFAULT_MAX_CANDIDATES = 1024
+"""Default cap on the joint actions :func:`arbitrate_candidates` scores per env (2^10: ten
+low-priority agents proposing their top 2)."""
+
+
+def cap_proposals(
+    candidates: th.Tensor, scores: th.Tensor, urgency_values: th.Tensor, max_candidates: int
+) -> th.Tensor:
+    """Shrink the proposals so that their Cartesian product has at most ``max_candidates`` joint actions.
+
+    Rule (per env): agents are visited from the least to the most urgent; an agent keeps all its
+    proposals while the running product stays within ``max_candidates``, otherwise it proposes only
+    its best-scored one. Less urgent agents are the ones MQLC lets yield (Algorithm 1 gives them
+    top-n proposals), so they keep their choices longest; the most urgent lose them first.
+
+    :param candidates: ``(B, N, A)`` bool proposals
+    :param scores: ``(B, N, A)`` the agents' action scores (the best is kept)
+    :param urgency_values: ``(B, N)``
+    :param max_candidates: the cap (>= 1)
+    """
+    counts = candidates.sum(dim=-1)  # (B, N)
+    if bool((counts.double().log().sum(dim=-1) <= float(np.log(max_candidates)) + 1e-9).all()):
+        return candidates
+    out = candidates.clone()
+    best = nn.functional.one_hot(scores.masked_fill(~candidates, -th.inf).argmax(dim=-1), scores.shape[-1]).bool()
+    order = urgency_values.argsort(dim=-1, stable=True)  # least urgent first
+    for b in range(candidates.shape[0]):
+        product = 1
+        for i in order[b].tolist():
+            k = int(counts[b, i])
+            if product * k <= max_candidates:
+                product *= k
+            else:
+                out[b, i] = best[b, i]
+    return out
+
+
+def arbitrate_candidates(
+    individual_q: th.Tensor,
+    urgency_values: th.Tensor,
+    score_joint_actions: Callable[[th.Tensor, th.Tensor], th.Tensor] | None,
+    *,
+    arbitration: str = "priority",
+    top_n: int = 2,
+    urgency_threshold: float = 1.0,
+    exploration_rate: float = 0.0,
+    temperature: float | None = None,
+    max_candidates: int = DEFAULT_MAX_CANDIDATES,
+) -> ArbitrationResult:
+    """Algorithm 1 for a global Q that scores given joint actions (``Q_omega(s, a)``), at any N.
+
+    The proposals are :func:`arbitrate`'s (same scores, same exploration); instead of masking a
+    ``(B, A^N)`` table, the Cartesian product of the proposals is enumerated (at most
+    ``max_candidates`` per env, :func:`cap_proposals`) and scored by ``score_joint_actions``; its
+    best (Boltzmann-sampled for ``"global"`` with a temperature) is executed. With no cap reached the
+    result equals :func:`arbitrate` given the same Q values.
+
+    :param individual_q: ``(B, N, A)`` Q_theta of each agent's observation
+    :param urgency_values: ``(B, N)`` urgency (Eq. 14)
+    :param score_joint_actions: ``f(env_index (M,), joint_actions (M, N)) -> (M,)`` Q_omega of
+        joint action ``joint_actions[m]`` in env ``env_index[m]``; ``None`` only for ``"individual"``
+    :param max_candidates: cap on the joint actions scored per env
+    """
+    if arbitration not in ARBITRATION_MODES:
+        raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
+    if max_candidates < 1:
+        raise ValueError(f"max_candidates must be >= 1, got {max_candidates!r}")
+    batch, n_agents, n_actions = individual_q.shape
+    high = urgency_values > urgency_threshold
+    scores, explore, boltzmann = _agent_scores(individual_q, exploration_rate, temperature)
+    if arbitration == "individual":
+        actions = scores.argmax(dim=-1)
+        return ArbitrationResult(actions, high, nn.functional.one_hot(actions, n_actions).bool())
+    if score_joint_actions is None:
         raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
+    candidates = _proposals(scores, high, explore, arbitration, top_n, boltzmann)
+    candidates = cap_proposals(candidates, scores, urgency_values, max_candidates)
+    env_index, joint_actions = candidate_product(candidates)
+    q_joint = score_joint_actions(env_index, joint_actions)
     if arbitration == "global" and boltzmann:
-        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)
-    best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
-    return ArbitrationResult(joint_table[best], high, candidates)
+        q_joint = q_joint / temperature + _gumbel(q_joint.shape, q_joint.device)
+    actions = th.empty(batch, n_agents, dtype=th.long, device=individual_q.device)
+    for b in range(batch):
+        rows = (env_index == b).nonzero(as_tuple=True)[0]
+        actions[b] = joint_actions[rows[q_joint[rows].argmax()]]
+    return ArbitrationResult(actions, high, candidates)
+
+
+def candidate_product(candidates: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """The Cartesian product of the proposals of every env, stacked.
+
+    :param candidates: ``(B, N, A)`` bool, at least one true per agent
+    :return: ``env_index (M,)`` and ``joint_actions (M, N)``, env by env, agent 0's action varying
+        slowest within an env
+    """
+    index, products = [], []
+    for b in range(candidates.shape[0]):
+        lists = [row.nonzero(as_tuple=True)[0] for row in candidates[b]]
+        combos = th.cartesian_prod(*lists) if len(lists) > 1 else lists[0].unsqueeze(-1)
+        products.append(combos.reshape(-1, len(lists)))
+        index.append(th.full((products[-1].shape[0],), b, dtype=th.long, device=candidates.device))
+    return th.cat(index), th.cat(products)
 
 
 def _gumbel(shape: th.Size, device: th.device) -> th.Tensor:

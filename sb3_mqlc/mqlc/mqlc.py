@@ -32,7 +32,7 @@ from stable_baselines3.common.utils import (
 from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
-from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
+from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
@@ -176,9 +176,10 @@ class MQLC(OffPolicyAlgorithm):
             support_multi_env=True,
         )
         self.max_joint_actions = int(max_joint_actions)
-        if getattr(self, "action_space", None) is not None:  # unset when loading without an env
+        # (load builds the model without its policy_kwargs first: _setup_model checks then)
+        if _init_setup_model and getattr(self, "action_space", None) is not None:
             self.n_agents, self.n_actions = check_joint_spaces(
-                self.observation_space, self.action_space, self.max_joint_actions
+                self.observation_space, self.action_space, self._joint_action_bound()
             )
         self.global_learning_rate = global_learning_rate
         self.target_update_interval = target_update_interval
@@ -213,7 +214,7 @@ class MQLC(OffPolicyAlgorithm):
 
     def _setup_model(self) -> None:
         self.n_agents, self.n_actions = check_joint_spaces(
-            self.observation_space, self.action_space, self.max_joint_actions
+            self.observation_space, self.action_space, self._joint_action_bound()
         )
         UrgencyConfig(**self._policy_arbitration_kwargs()["urgency_kwargs"])  # validate early
         user_policy_kwargs = self.policy_kwargs
@@ -242,6 +243,12 @@ class MQLC(OffPolicyAlgorithm):
                 "will be updated after every env.step() call",
                 stacklevel=2,
             )
+
+    def _joint_action_bound(self) -> int | None:
+        """``max_joint_actions`` for the paper's 5^N head; no bound for the action-input head."""
+        if (self.policy_kwargs or {}).get("global_head", "joint_output") == "action_input":
+            return None
+        return self.max_joint_actions
 
     def _agent_weight_tensor(self) -> th.Tensor:
         weights = self.agent_weights
@@ -320,12 +327,11 @@ class MQLC(OffPolicyAlgorithm):
             next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
             next_ind_max, next_greedy = next_ind.max(dim=-1)
             target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
-            next_glo = self.global_q_target(data.next_observations)  # (B, A^N)
-            next_glo = next_glo.gather(1, joint_index(next_greedy, self.n_actions).unsqueeze(1))
+            next_glo = self.policy.global_q_at(data.next_observations, next_greedy, target=True)  # (B, 1)
             target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
         ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
         ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
-        glo_taken = self.global_q(data.observations).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+        glo_taken = self.policy.global_q_at(data.observations, actions)  # (B, 1)
         loss_ind = F.mse_loss(ind_taken, target_ind)
         loss_glo = F.mse_loss(glo_taken, target_glo)
         weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)

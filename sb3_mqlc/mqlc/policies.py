@@ -2,7 +2,11 @@
 
 - Individual Q_theta(o_i, .) -> 5 values, one network shared by all agents (parameter sharing).
 - Global Q_omega(s, .) -> 5^N values over the joint observation ``s = (o_1, ..., o_N)``; joint
-  index ``sum_i a_i 5^i`` (:mod:`sb3_mqlc.common.joint_actions`).
+  index ``sum_i a_i 5^i`` (:mod:`sb3_mqlc.common.joint_actions`). The paper's head, the default
+  (``global_head="joint_output"``).
+- Or ``global_head="action_input"``: Q_omega(s, a) -> 1 value for a given joint action
+  (:class:`JointActionQNetwork`), whose size grows linearly in N; the arbiter scores only the
+  Cartesian product of the proposals (:func:`~sb3_mqlc.mqlc.arbitration.arbitrate_candidates`).
 - Each has a target copy with its own features extractor; no layer is shared between the two.
 - :func:`~sb3_mqlc.mqlc.arbitration.arbitrate` (Algorithm 1, execution) lives in ``arbitration.py``.
 """
@@ -19,11 +23,20 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
+from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, joint_index, n_joint_actions
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
-from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES, ArbitrationResult, arbitrate
+from sb3_mqlc.mqlc.arbitration import (
+    ARBITRATION_MODES,
+    DEFAULT_MAX_CANDIDATES,
+    ArbitrationResult,
+    arbitrate,
+    arbitrate_candidates,
+)
+
+GLOBAL_HEADS = ("joint_output", "action_input")
+"""``joint_output``: one output per joint action (5^N, the paper's); ``action_input``: Q_omega(s, a)."""
 
 
 class MQLCQNetwork(BasePolicy):
@@ -91,6 +104,83 @@ class MQLCQNetwork(BasePolicy):
         return data
 
 
+class JointActionQNetwork(BasePolicy):
+    """Q_omega(s, a) for a given joint action: ``MLP([ReLU(features(s)), one_hot(a_1), ..., one_hot(a_N)])``.
+
+    Its size grows as ``N * A * hidden`` instead of ``A^N * features``. The first layer is a linear
+    map of the concatenation, computed as a state part (once per env) plus one learned row per
+    ``(agent, action)`` (an embedding sum, the same function as the concatenated layer), so scoring
+    M candidates of one env costs one extractor pass and ``M * N * hidden`` additions before the
+    remaining layers.
+
+    :param observation_space: joint ``Box(N, V, F)``
+    :param action_space: ``MultiDiscrete([A] * N)``
+    :param features_extractor: its own extractor (never shared)
+    :param features_dim: the extractor's output size
+    :param net_arch: hidden layers (at least one: without a hidden layer the value would be additive
+        in the agents' actions); default ``[256]``
+    :param activation_fn: activation of the hidden layers
+    """
+
+    action_space: spaces.MultiDiscrete
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.MultiDiscrete,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = False,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.net_arch = list(net_arch if net_arch is not None else [256])
+        if not self.net_arch:
+            raise ValueError("global_net_arch of the action-input global head needs at least one hidden layer, got []")
+        self.activation_fn = activation_fn
+        self.features_dim = features_dim
+        self.n_agents, self.n_actions = len(action_space.nvec), int(action_space.nvec[0])
+        hidden = self.net_arch[0]
+        self.state_layer = nn.Linear(features_dim, hidden)
+        self.action_embedding = nn.Parameter(th.empty(self.n_agents, self.n_actions, hidden))
+        nn.init.uniform_(self.action_embedding, -1.0 / np.sqrt(features_dim), 1.0 / np.sqrt(features_dim))
+        self.q_net = nn.Sequential(activation_fn(), *create_mlp(hidden, 1, self.net_arch[1:], activation_fn))
+        self.register_buffer("agent_index", th.arange(self.n_agents), persistent=False)
+
+    def state_part(self, obs: PyTorchObs) -> th.Tensor:
+        """``(B, hidden)``: the first layer's state term, ``W_s ReLU(features(s)) + b``."""
+        return self.state_layer(th.relu(self.extract_features(obs, self.features_extractor)))
+
+    def score(self, state_part: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``(M,)`` Q_omega of joint actions ``(M, N)`` given each row's ``(M, hidden)`` state term."""
+        action_part = self.action_embedding[self.agent_index, actions.long()].sum(dim=1)  # (M, hidden)
+        return self.q_net(state_part + action_part).squeeze(-1)
+
+    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        """``(B,)`` Q_omega(s_b, a_b) for ``(B, N, V, F)`` observations and ``(B, N)`` joint actions."""
+        return self.score(self.state_part(obs), actions)
+
+    def score_candidates(self, obs: PyTorchObs, env_index: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``(M,)`` Q_omega of candidate ``actions[m]`` in env ``env_index[m]`` (one extractor pass per env)."""
+        return self.score(self.state_part(obs)[env_index], actions)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        raise NotImplementedError("the action-input global Q scores given joint actions; MQLCPolicy arbitrates")
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            net_arch=self.net_arch,
+            features_dim=self.features_dim,
+            activation_fn=self.activation_fn,
+            features_extractor=self.features_extractor,
+        )
+        return data
+
+
 class MQLCPolicy(BasePolicy):
     """Individual and global Q networks (+ targets), two optimisers and the arbiter.
 
@@ -113,8 +203,16 @@ class MQLCPolicy(BasePolicy):
     :param top_n: proposals of a low-priority agent (Table 3 context: 2)
     :param urgency_threshold: epsilon of Eq. 13
     :param urgency_kwargs: :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields (incl. alpha)
-    :param max_joint_actions: bound on the global head's size
+    :param max_joint_actions: bound on the global head's size (``"joint_output"`` only)
+    :param global_head: ``"joint_output"`` (the paper's: one output per joint action, 5^N) or
+        ``"action_input"`` (:class:`JointActionQNetwork`: Q_omega(s, a), any N)
+    :param global_net_arch: hidden layers of the action-input head (default ``[256]``)
+    :param max_candidates: cap on the joint actions the action-input head scores per env
+        (:func:`~sb3_mqlc.mqlc.arbitration.cap_proposals`)
     """
+
+    global_q: MQLCQNetwork | JointActionQNetwork
+    global_q_target: MQLCQNetwork | JointActionQNetwork
 
     def __init__(
         self,
@@ -135,8 +233,16 @@ class MQLCPolicy(BasePolicy):
         urgency_threshold: float = 1.0,
         urgency_kwargs: dict[str, Any] | None = None,
         max_joint_actions: int = MAX_JOINT_ACTIONS,
+        global_head: str = "joint_output",
+        global_net_arch: list[int] | None = None,
+        max_candidates: int = DEFAULT_MAX_CANDIDATES,
     ) -> None:
-        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, max_joint_actions)
+        if global_head not in GLOBAL_HEADS:
+            raise ValueError(f"global_head must be one of {GLOBAL_HEADS}, got {global_head!r}")
+        if isinstance(max_candidates, bool) or not isinstance(max_candidates, int) or max_candidates < 1:
+            raise ValueError(f"max_candidates must be an integer >= 1, got {max_candidates!r}")
+        bound = max_joint_actions if global_head == "joint_output" else None
+        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, bound)
         super().__init__(
             observation_space,
             action_space,
@@ -164,6 +270,9 @@ class MQLCPolicy(BasePolicy):
         self.urgency_kwargs = dict(urgency_kwargs or {})
         self.urgency_config = UrgencyConfig(**self.urgency_kwargs)
         self.max_joint_actions = int(max_joint_actions)
+        self.global_head = global_head
+        self.global_net_arch = None if global_net_arch is None else list(global_net_arch)
+        self.max_candidates = int(max_candidates)
         # exploration state, set by the algorithm (used only when deterministic=False)
         self.exploration_rate = 0.0
         self.temperature: float | None = None
@@ -172,8 +281,12 @@ class MQLCPolicy(BasePolicy):
 
         low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
         self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
-        self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
-        self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
+        if global_head == "joint_output":
+            self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
+            table = joint_action_table(self.n_agents, self.n_actions)
+            self.register_buffer("joint_table", table, persistent=False)
+        else:  # no A^N table: the arbiter enumerates the proposals' product
+            self.register_buffer("joint_table", None, persistent=False)
         self._build(lr_schedule)
 
     # --- networks --------------------------------------------------------------------------------
@@ -214,8 +327,21 @@ class MQLCPolicy(BasePolicy):
             self.features_extractor_kwargs,
         )
 
-    def make_global_q(self) -> MQLCQNetwork:
+    def make_global_q(self) -> MQLCQNetwork | JointActionQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
+        if self.global_head == "action_input":
+            extractor = self.global_features_extractor_class(
+                self.observation_space, **self.global_features_extractor_kwargs
+            )
+            return JointActionQNetwork(
+                self.observation_space,
+                self.action_space,
+                extractor,
+                extractor.features_dim,
+                self.global_net_arch,
+                self.activation_fn,
+                normalize_images=self.normalize_images,
+            ).to(self.device)
         return self._make_q(
             self.observation_space,
             self.joint_action_space,
@@ -229,6 +355,13 @@ class MQLCPolicy(BasePolicy):
         batch = obs.shape[0]
         return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
 
+    def global_q_at(self, obs: th.Tensor, actions: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, 1)`` Q_omega (or its target) of ``(B, N, V, F)`` observations at ``(B, N)`` joint actions."""
+        net = self.global_q_target if target else self.global_q
+        if isinstance(net, JointActionQNetwork):
+            return net(obs, actions).unsqueeze(1)
+        return net(obs).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+
     def urgency(self, obs: th.Tensor) -> th.Tensor:
         """``(B, N)`` urgency (Eq. 14) of every agent."""
         return urgency(obs, self.urgency_config)
@@ -241,6 +374,10 @@ class MQLCPolicy(BasePolicy):
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
         urgency_values = self.urgency(obs)
+        if isinstance(self.global_q, JointActionQNetwork):
+            result = self._arbitrate_candidates(obs, urgency_values, deterministic)
+            self.last_arbitration, self.last_urgency = result, urgency_values
+            return result.actions
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
@@ -255,11 +392,30 @@ class MQLCPolicy(BasePolicy):
         self.last_arbitration, self.last_urgency = result, urgency_values
         return result.actions
 
+    def _arbitrate_candidates(
+        self, obs: th.Tensor, urgency_values: th.Tensor, deterministic: bool
+    ) -> ArbitrationResult:
+        global_q = self.global_q
+        assert isinstance(global_q, JointActionQNetwork)
+        return arbitrate_candidates(
+            self.individual_q_values(obs),
+            urgency_values,
+            lambda env_index, actions: global_q.score_candidates(obs, env_index, actions),
+            arbitration=self.arbitration,
+            top_n=self.top_n,
+            urgency_threshold=self.urgency_threshold,
+            exploration_rate=0.0 if deterministic else self.exploration_rate,
+            temperature=None if deterministic else self.temperature,
+            max_candidates=self.max_candidates,
+        )
+
     def _global_q_values(self, obs: th.Tensor, allowed: th.Tensor) -> th.Tensor:
         """Q_omega where ``allowed``: only those output rows when they are few, else the full head."""
+        global_q = self.global_q
+        assert isinstance(global_q, MQLCQNetwork)
         if 4 * int(allowed.sum()) < allowed.numel():
-            return self.global_q.forward_subset(obs, allowed)
-        return self.global_q(obs)
+            return global_q.forward_subset(obs, allowed)
+        return global_q(obs)
 
     def set_training_mode(self, mode: bool) -> None:
         self.individual_q.set_training_mode(mode)
@@ -283,6 +439,9 @@ class MQLCPolicy(BasePolicy):
             urgency_threshold=self.urgency_threshold,
             urgency_kwargs=self.urgency_kwargs,
             max_joint_actions=self.max_joint_actions,
+            global_head=self.global_head,
+            global_net_arch=self.global_net_arch,
+            max_candidates=self.max_candidates,
         )
         return data
 
