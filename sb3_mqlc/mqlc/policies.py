@@ -156,7 +156,9 @@ class JointActionQNetwork(BasePolicy):
 
     def score(self, state_part: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """``(M,)`` Q_omega of joint actions ``(M, N)`` given each row's ``(M, hidden)`` state term."""
-        action_part = self.action_embedding[self.agent_index, actions.long()].sum(dim=1)  # (M, hidden)
+        # one bag of N rows per candidate, summed without materialising (M, N, hidden)
+        rows = actions.long() + self.agent_index * self.n_actions
+        action_part = nn.functional.embedding_bag(rows, self.action_embedding.view(-1, self.net_arch[0]), mode="sum")
         return self.q_net(state_part + action_part).squeeze(-1)
 
     def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
