@@ -183,7 +183,57 @@ class JointActionQNetwork(BasePolicy):
         return data
 
 
-class MQLCPolicy(BasePolicy):
+class IndividualQPolicy(BasePolicy):
+    """What every policy with a shared individual network needs (MQLC's, VDN's, QMIX's).
+
+    Subclasses set ``n_agents``, ``n_actions``, ``agent_observation_space``, ``net_arch``,
+    ``activation_fn`` and build ``individual_q`` / ``individual_q_target`` with
+    :meth:`make_individual_q`.
+    """
+
+    n_agents: int
+    n_actions: int
+    agent_observation_space: spaces.Box
+    net_arch: list[int] | None
+    activation_fn: type[nn.Module]
+    individual_q: MQLCQNetwork
+    individual_q_target: MQLCQNetwork
+
+    def _make_q(
+        self,
+        obs_space: spaces.Space,
+        act_space: spaces.Discrete,
+        extractor_class: type[BaseFeaturesExtractor],
+        extractor_kwargs: dict[str, Any],
+    ) -> MQLCQNetwork:
+        extractor = extractor_class(obs_space, **extractor_kwargs)
+        return MQLCQNetwork(
+            obs_space,
+            act_space,
+            extractor,
+            extractor.features_dim,
+            self.net_arch,
+            self.activation_fn,
+            normalize_images=self.normalize_images,
+        ).to(self.device)
+
+    def make_individual_q(self) -> MQLCQNetwork:
+        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
+        return self._make_q(
+            self.agent_observation_space,
+            spaces.Discrete(self.n_actions),
+            self.features_extractor_class,
+            self.features_extractor_kwargs,
+        )
+
+    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
+        net = self.individual_q_target if target else self.individual_q
+        batch = obs.shape[0]
+        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
+
+
+class MQLCPolicy(IndividualQPolicy):
     """Individual and global Q networks (+ targets), two optimisers and the arbiter.
 
     :param observation_space: joint ``Box(N, V, F)``
@@ -308,27 +358,6 @@ class MQLCPolicy(BasePolicy):
             self.global_q.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
-    def _make_q(self, obs_space, act_space, extractor_class, extractor_kwargs) -> MQLCQNetwork:
-        extractor = extractor_class(obs_space, **extractor_kwargs)
-        return MQLCQNetwork(
-            obs_space,
-            act_space,
-            extractor,
-            extractor.features_dim,
-            self.net_arch,
-            self.activation_fn,
-            normalize_images=self.normalize_images,
-        ).to(self.device)
-
-    def make_individual_q(self) -> MQLCQNetwork:
-        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
-        return self._make_q(
-            self.agent_observation_space,
-            spaces.Discrete(self.n_actions),
-            self.features_extractor_class,
-            self.features_extractor_kwargs,
-        )
-
     def make_global_q(self) -> MQLCQNetwork | JointActionQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
         if self.global_head == "action_input":
@@ -350,12 +379,6 @@ class MQLCPolicy(BasePolicy):
             self.global_features_extractor_class,
             self.global_features_extractor_kwargs,
         )
-
-    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
-        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
-        net = self.individual_q_target if target else self.individual_q
-        batch = obs.shape[0]
-        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
 
     def global_q_at(self, obs: th.Tensor, actions: th.Tensor, target: bool = False) -> th.Tensor:
         """``(B, 1)`` Q_omega (or its target) of ``(B, N, V, F)`` observations at ``(B, N)`` joint actions."""

@@ -9,16 +9,11 @@ argmax of every Q_i is the argmax of Q_tot), the biases ``b_1`` a linear hyperne
 
 from __future__ import annotations
 
-from typing import Any
-
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
-from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_mqlc.common.torch_layers import HOriExtractor
+from sb3_mqlc.vdn.policies import MlpPolicy as VDNMlpPolicy
 from sb3_mqlc.vdn.policies import VDNPolicy
 
 
@@ -67,23 +62,7 @@ MultiAgentHighwayPolicy = QMIXPolicy
 """MQLC's individual network (h_sur + h_env + h_ori) with QMIX's mixer (alias ``"MultiAgentHighway"``)."""
 
 
-class MlpPolicy(QMIXPolicy):
+class MlpPolicy(VDNMlpPolicy):
     """The individual network over the flattened observation only (h_ori; alias ``"MlpPolicy"``)."""
 
-    def __init__(
-        self,
-        observation_space: spaces.Box,
-        action_space: spaces.MultiDiscrete,
-        lr_schedule: Schedule,
-        *args: Any,
-        features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            *args,
-            features_extractor_class=features_extractor_class,
-            **kwargs,
-        )
+    mixer_class_default = QMixer

@@ -37,6 +37,16 @@ def _gamma_batch(params: dict[str, Any], out: dict[str, Any]) -> None:
     out["batch_size"] = 2 ** params["batch_size_pow"]
 
 
+def _suggest_td_basics(trial: optuna.Trial) -> dict[str, Any]:
+    """gamma, learning rate, batch size and buffer size, in this order (DQN's and VDN's spaces)."""
+    return {
+        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.01, 0.5, log=True),
+        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 5e-3, log=True),
+        "batch_size_pow": trial.suggest_int("batch_size_pow", 4, 7),
+        "buffer_size": trial.suggest_categorical("buffer_size", list(BUFFER_SIZES)),
+    }
+
+
 def convert_mqlc_params(params: dict[str, Any]) -> dict[str, Any]:
     """MQLC keyword arguments from the raw values :func:`sample_mqlc_params` suggests."""
     out: dict[str, Any] = {}
@@ -117,13 +127,8 @@ def sample_dqn_params(
     trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict[str, Any]
 ) -> dict[str, Any]:
     """Sampler for the DQN baseline (rl-zoo3's DQN space, ranges aligned with MQLC's)."""
-    params: dict[str, Any] = {
-        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.01, 0.5, log=True),
-        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 5e-3, log=True),
-        "batch_size_pow": trial.suggest_int("batch_size_pow", 4, 7),
-        "buffer_size": trial.suggest_categorical("buffer_size", list(BUFFER_SIZES)),
-        "train_freq": trial.suggest_int("train_freq", 1, 8),
-    }
+    params = _suggest_td_basics(trial)
+    params["train_freq"] = trial.suggest_int("train_freq", 1, 8)
     params["subsample_steps"] = trial.suggest_int("subsample_steps", 1, min(params["train_freq"], 4))
     params["exploration_fraction"] = trial.suggest_float("exploration_fraction", 0.05, 0.6)
     params["exploration_final_eps"] = trial.suggest_float("exploration_final_eps", 0.0, 0.2)
@@ -168,11 +173,8 @@ def sample_vdn_params(
 ) -> dict[str, Any]:
     """Sampler for VDN (MQLC's ranges for the knobs both have); ``additional_args["mixer"] = True``
     adds QMIX's mixer width."""
-    params: dict[str, Any] = {
-        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.01, 0.5, log=True),
-        "learning_rate": trial.suggest_float("learning_rate", 1e-5, 5e-3, log=True),
-        "batch_size_pow": trial.suggest_int("batch_size_pow", 4, 7),
-        "buffer_size": trial.suggest_categorical("buffer_size", list(BUFFER_SIZES)),
+    params = _suggest_td_basics(trial)
+    params |= {
         "target_update_interval": trial.suggest_int("target_update_interval", 10, 2000, log=True),
         "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.6),
         "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.2),

@@ -1,7 +1,8 @@
 """VDN policies: MQLC's individual Q network (shared by all agents) and a mixer of the agents' Q values.
 
-- Individual Q_theta(o_i, .) -> 5 values: :class:`~sb3_mqlc.mqlc.policies.MQLCQNetwork` with the
-  same extractors as MQLC (``"MultiAgentHighway"``: h_sur + h_env + h_ori; ``"MlpPolicy"``: h_ori).
+- Individual Q_theta(o_i, .) -> 5 values: :class:`~sb3_mqlc.mqlc.policies.MQLCQNetwork` built by
+  MQLC's :class:`~sb3_mqlc.mqlc.policies.IndividualQPolicy`, with the same extractors as MQLC
+  (``"MultiAgentHighway"``: h_sur + h_env + h_ori; ``"MlpPolicy"``: h_ori).
 - Mixer ``Q_tot(s, a) = mix(Q_theta(o_1, a_1), ..., Q_theta(o_N, a_N); s)``: for VDN the sum
   (:class:`VDNMixer`, Sunehag et al. 2018); QMIX's monotonic mixer lives in ``sb3_mqlc.qmix``.
 - Acting is decentralised: each agent takes the argmax of its own Q_theta (epsilon-greedy during
@@ -15,7 +16,6 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
@@ -23,7 +23,7 @@ from torch import nn
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.mqlc.arbitration import arbitrate
-from sb3_mqlc.mqlc.policies import MQLCQNetwork
+from sb3_mqlc.mqlc.policies import IndividualQPolicy
 
 
 class VDNMixer(nn.Module):
@@ -42,7 +42,7 @@ class VDNMixer(nn.Module):
         return agent_qs.sum(dim=1, keepdim=True)
 
 
-class VDNPolicy(BasePolicy):
+class VDNPolicy(IndividualQPolicy):
     """The individual Q network (+ target), a mixer (+ target) and one optimiser over both.
 
     :param observation_space: joint ``Box(N, V, F)``
@@ -110,28 +110,9 @@ class VDNPolicy(BasePolicy):
             [*self.individual_q.parameters(), *self.mixer.parameters()], lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
-    def make_individual_q(self) -> MQLCQNetwork:
-        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
-        extractor = self.features_extractor_class(self.agent_observation_space, **self.features_extractor_kwargs)
-        return MQLCQNetwork(
-            self.agent_observation_space,
-            spaces.Discrete(self.n_actions),
-            extractor,
-            extractor.features_dim,
-            self.net_arch,
-            self.activation_fn,
-            normalize_images=self.normalize_images,
-        ).to(self.device)
-
     def make_mixer(self) -> nn.Module:
         """A fresh mixer over N agent values and the flattened joint observation."""
         return self.mixer_class(self.n_agents, self.state_dim, **self.mixer_kwargs).to(self.device)
-
-    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
-        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
-        net = self.individual_q_target if target else self.individual_q
-        batch = obs.shape[0]
-        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
 
     def mix(self, agent_qs: th.Tensor, obs: th.Tensor, target: bool = False) -> th.Tensor:
         """``(B, 1)`` Q_tot from ``(B, N)`` agent values and the ``(B, N, V, F)`` joint observation."""
