@@ -36,7 +36,7 @@ class ArbitrationResult(NamedTuple):
 def arbitrate(
     individual_q: th.Tensor,
     urgency_values: th.Tensor,
-    global_q: th.Tensor | Callable[[], th.Tensor] | None,
+    global_q: th.Tensor | Callable[[th.Tensor], th.Tensor] | None,
     *,
     arbitration: str = "priority",
     top_n: int = 2,
@@ -93,7 +93,8 @@ def arbitrate(
     if q_joint is None:
         raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
     if arbitration == "global" and boltzmann:
-        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)  # type: ignore[operator]
+        assert temperature is not None
+        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)
     best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
     return ArbitrationResult(joint_table[best], high, candidates)
 
@@ -107,6 +108,7 @@ def _agent_scores(
     boltzmann = temperature is not None and temperature > 0
     explore = th.zeros(batch, n_agents, dtype=th.bool, device=device)
     if boltzmann:
+        assert temperature is not None
         scores = individual_q / temperature + _gumbel(individual_q.shape, device)
     else:
         scores = individual_q
@@ -213,6 +215,7 @@ def arbitrate_candidates(
     env_index, joint_actions = candidate_product(candidates)
     q_joint = score_joint_actions(env_index, joint_actions)
     if arbitration == "global" and boltzmann:
+        assert temperature is not None
         q_joint = q_joint / temperature + _gumbel(q_joint.shape, q_joint.device)
     actions = th.empty(batch, n_agents, dtype=th.long, device=individual_q.device)
     for b in range(batch):

@@ -123,6 +123,7 @@ class JointActionQNetwork(BasePolicy):
     """
 
     action_space: spaces.MultiDiscrete
+    agent_index: th.Tensor
 
     def __init__(
         self,
@@ -265,6 +266,7 @@ class MQLCPolicy(IndividualQPolicy):
 
     global_q: MQLCQNetwork | JointActionQNetwork
     global_q_target: MQLCQNetwork | JointActionQNetwork
+    joint_table: th.Tensor | None  # (A^N, N) for the joint-output head, None for the action-input one
 
     def __init__(
         self,
@@ -361,6 +363,7 @@ class MQLCPolicy(IndividualQPolicy):
     def make_global_q(self) -> MQLCQNetwork | JointActionQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
         if self.global_head == "action_input":
+            assert isinstance(self.action_space, spaces.MultiDiscrete)  # checked in __init__
             extractor = self.global_features_extractor_class(
                 self.observation_space, **self.global_features_extractor_kwargs
             )

@@ -160,19 +160,7 @@ class MlpPolicy(VDNPolicy):
     """The individual network over the flattened observation only (h_ori; alias ``"MlpPolicy"``)."""
 
     def __init__(
-        self,
-        observation_space: spaces.Box,
-        action_space: spaces.MultiDiscrete,
-        lr_schedule: Schedule,
-        *args: Any,
-        features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
-        **kwargs: Any,
+        self, observation_space: spaces.Box, action_space: spaces.MultiDiscrete, lr_schedule: Schedule, **kwargs: Any
     ) -> None:
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            *args,
-            features_extractor_class=features_extractor_class,
-            **kwargs,
-        )
+        kwargs.setdefault("features_extractor_class", HOriExtractor)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
