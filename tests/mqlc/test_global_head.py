@@ -166,3 +166,12 @@ def test_errors():
         MQLC("MlpPolicy", env, policy_kwargs={"global_head": "action_input", "global_net_arch": []})
     with pytest.raises(ValueError, match="max_candidates"):
         MQLC("MlpPolicy", env, policy_kwargs={"global_head": "action_input", "max_candidates": 0})
+
+
+@pytest.mark.parametrize("arbitration", ["priority", "global"])
+@pytest.mark.parametrize("exploration", ["epsilon", "boltzmann"])
+def test_learn_with_each_mode_and_exploration(tiny_env, arbitration, exploration):
+    model = MQLC("MlpPolicy", tiny_env, arbitration=arbitration, exploration=exploration, seed=0, **action_input())
+    model.learn(40)
+    assert model._n_updates > 0 and np.isfinite(model.logger.name_to_value["train/loss"])
+    assert model.policy.last_arbitration is not None and model.policy.joint_table is None
