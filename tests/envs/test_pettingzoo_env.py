@@ -97,18 +97,21 @@ def test_torchrl_collects_a_rollout_equal_to_the_parallel_env():
         warnings.simplefilter("ignore", UserWarning)  # "tested with pettingzoo 1.24.3"
         env = PettingZooWrapper(env=parallel_env("sparse", config), return_state=True, categorical_actions=True)
     assert env.group_map == {"av": ["av_0", "av_1"]}
+    th.manual_seed(0)  # TorchRL's random policy draws from torch's global RNG
     td = env.rollout(10, auto_reset=False, tensordict=env.reset(seed=7))
-    assert td.batch_size == (4,)  # the 4 s time limit ends the rollout
-    assert td["next", "av", "observation"].shape == (4, 2, 5, 5) and td["next", "state"].shape == (4, 2, 5, 5)
-    assert td["av", "action_mask"].dtype == th.bool and td["av", "action_mask"].shape == (4, 2, 5)
-    assert bool(td["next", "av", "truncated"][-1].all()) and not bool(td["next", "av", "terminated"].any())
+    steps = td.batch_size[0]
+    assert 1 <= steps <= 4 and bool(td["next", "done"][-1]) and not bool(td["next", "done"][:-1].any())
+    assert td["next", "av", "observation"].shape == (steps, 2, 5, 5) == td["next", "state"].shape
+    assert td["av", "action_mask"].dtype == th.bool and td["av", "action_mask"].shape == (steps, 2, 5)
     replay = parallel_env("sparse", config)
     replay.reset(seed=7)
-    for t in range(4):
+    for t in range(steps):
         actions = td["av", "action"][t]
         assert bool(td["av", "action_mask"][t].gather(1, actions[:, None]).all())  # masked sampling
-        obs, rewards, _, _, _ = replay.step({f"av_{i}": int(actions[i]) for i in range(2)})
+        obs, rewards, terms, truncs, _ = replay.step({f"av_{i}": int(actions[i]) for i in range(2)})
         np.testing.assert_allclose(td["next", "state"][t].numpy(), replay.state())
-        np.testing.assert_allclose(
-            td["next", "av", "reward"][t, :, 0].numpy(), [rewards["av_0"], rewards["av_1"]], rtol=1e-6
-        )
+        reward = td["next", "av", "reward"][t, :, 0].numpy()
+        np.testing.assert_allclose(reward, [rewards["av_0"], rewards["av_1"]], rtol=1e-6)
+        assert td["next", "av", "terminated"][t, :, 0].tolist() == [terms["av_0"], terms["av_1"]]
+        assert td["next", "av", "truncated"][t, :, 0].tolist() == [truncs["av_0"], truncs["av_1"]]
+    assert replay.agents == []  # the view ended where TorchRL's rollout ended
