@@ -85,7 +85,8 @@ class MQLC(OffPolicyAlgorithm):
     :param urgency_threshold: epsilon of Eq. 13 (urgency above it -> high priority)
     :param speed_variance_weight: alpha of Eq. 14
     :param urgency_kwargs: other :class:`~sb3_mqlc.common.urgency.UrgencyConfig` scales
-    :param max_joint_actions: bound on the global head's size (``ValueError`` above it)
+    :param max_joint_actions: bound on the 5^N global head's size (``ValueError`` above it); none for
+        ``policy_kwargs=dict(global_head="action_input")``
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: kwargs of the policy (extractors, net_arch, optimiser)
