@@ -13,9 +13,9 @@
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
@@ -24,15 +24,15 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, joint_index, n_joint_actions
-from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
 from sb3_mqlc.mqlc.arbitration import (
-    ARBITRATION_MODES,
     DEFAULT_MAX_CANDIDATES,
     ArbitrationResult,
     arbitrate,
     arbitrate_candidates,
+    check_arbitration,
 )
 
 GLOBAL_HEADS = ("joint_output", "action_input")
@@ -51,6 +51,7 @@ class MQLCQNetwork(BasePolicy):
     """
 
     action_space: spaces.Discrete
+    q_net: nn.Sequential
 
     def __init__(
         self,
@@ -87,6 +88,7 @@ class MQLCQNetwork(BasePolicy):
         """
         hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
         last = self.q_net[-1]
+        assert isinstance(last, nn.Linear)
         rows, cols = mask.nonzero(as_tuple=True)
         values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
         out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
@@ -147,7 +149,8 @@ class JointActionQNetwork(BasePolicy):
         hidden = self.net_arch[0]
         self.state_layer = nn.Linear(features_dim, hidden)
         self.action_embedding = nn.Parameter(th.empty(self.n_agents, self.n_actions, hidden))
-        nn.init.uniform_(self.action_embedding, -1.0 / np.sqrt(features_dim), 1.0 / np.sqrt(features_dim))
+        bound = features_dim**-0.5  # nn.Linear's default range for the state columns of the same layer
+        nn.init.uniform_(self.action_embedding, -bound, bound)
         self.q_net = nn.Sequential(activation_fn(), *create_mlp(hidden, 1, self.net_arch[1:], activation_fn))
         self.register_buffer("agent_index", th.arange(self.n_agents), persistent=False)
 
@@ -162,7 +165,7 @@ class JointActionQNetwork(BasePolicy):
         action_part = nn.functional.embedding_bag(rows, self.action_embedding.view(-1, self.net_arch[0]), mode="sum")
         return self.q_net(state_part + action_part).squeeze(-1)
 
-    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
+    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:
         """``(B,)`` Q_omega(s_b, a_b) for ``(B, N, V, F)`` observations and ``(B, N)`` joint actions."""
         return self.score(self.state_part(obs), actions)
 
@@ -266,7 +269,7 @@ class MQLCPolicy(IndividualQPolicy):
 
     global_q: MQLCQNetwork | JointActionQNetwork
     global_q_target: MQLCQNetwork | JointActionQNetwork
-    joint_table: th.Tensor | None  # (A^N, N) for the joint-output head, None for the action-input one
+    joint_table: th.Tensor | None  # (A^N, N) for the joint-output head (row j: the actions of joint index j), else None
 
     def __init__(
         self,
@@ -306,10 +309,6 @@ class MQLCPolicy(IndividualQPolicy):
             optimizer_kwargs=optimizer_kwargs,
             normalize_images=normalize_images,
         )
-        if arbitration not in ARBITRATION_MODES:
-            raise ValueError(f"arbitration must be one of {ARBITRATION_MODES}, got {arbitration!r}")
-        if not 1 <= int(top_n) <= self.n_actions:
-            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {top_n!r}")
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
@@ -319,10 +318,9 @@ class MQLCPolicy(IndividualQPolicy):
             else dict(self.features_extractor_kwargs)
         )
         self.arbitration = arbitration
-        self.top_n = int(top_n)
+        self.top_n = top_n
         self.urgency_threshold = float(urgency_threshold)
-        self.urgency_kwargs = dict(urgency_kwargs or {})
-        self.urgency_config = UrgencyConfig(**self.urgency_kwargs)
+        self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
         self.global_head = global_head
         self.global_net_arch = None if global_net_arch is None else list(global_net_arch)
@@ -333,8 +331,7 @@ class MQLCPolicy(IndividualQPolicy):
         self.last_arbitration: ArbitrationResult | None = None
         self.last_urgency: th.Tensor | None = None
 
-        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.agent_observation_space = agent_space(observation_space)
         if global_head == "joint_output":
             self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
             table = joint_action_table(self.n_agents, self.n_actions)
@@ -342,6 +339,38 @@ class MQLCPolicy(IndividualQPolicy):
         else:  # no A^N table: the arbiter enumerates the proposals' product
             self.register_buffer("joint_table", None, persistent=False)
         self._build(lr_schedule)
+
+    # --- arbitration settings (owned here; MQLC exposes them as aliases) ---------------------
+    @property
+    def arbitration(self) -> str:
+        """``"priority" | "individual" | "global"`` (see :func:`arbitrate`); checked when set."""
+        return self._arbitration
+
+    @arbitration.setter
+    def arbitration(self, value: str) -> None:
+        self._arbitration = check_arbitration(value)
+
+    @property
+    def top_n(self) -> int:
+        """Proposals of a low-priority agent, in ``[1, n_actions]``; checked when set."""
+        return self._top_n
+
+    @top_n.setter
+    def top_n(self, value: int) -> None:
+        if not 1 <= int(value) <= self.n_actions:
+            raise ValueError(f"top_n must be in [1, {self.n_actions}], got {value!r}")
+        self._top_n = int(value)
+
+    @property
+    def urgency_kwargs(self) -> dict[str, Any]:
+        """The :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields given; setting them rebuilds
+        :attr:`urgency_config` (and so validates them)."""
+        return dict(self._urgency_kwargs)
+
+    @urgency_kwargs.setter
+    def urgency_kwargs(self, value: dict[str, Any]) -> None:
+        self.urgency_config = UrgencyConfig(**value)
+        self._urgency_kwargs = dict(value)
 
     # --- networks --------------------------------------------------------------------------------
     def _build(self, lr_schedule: Schedule) -> None:
@@ -409,7 +438,7 @@ class MQLCPolicy(IndividualQPolicy):
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
-            None if self.arbitration == "individual" else (lambda allowed: self._global_q_values(obs, allowed)),
+            None if self.arbitration == "individual" else partial(self._global_q_values, obs),
             arbitration=self.arbitration,
             top_n=self.top_n,
             urgency_threshold=self.urgency_threshold,
@@ -487,7 +516,6 @@ class MlpPolicy(MQLCPolicy):
         observation_space: spaces.Box,
         action_space: spaces.MultiDiscrete,
         lr_schedule: Schedule,
-        *args: Any,
         features_extractor_class: type[BaseFeaturesExtractor] = HOriExtractor,
         **kwargs: Any,
     ) -> None:
@@ -495,7 +523,6 @@ class MlpPolicy(MQLCPolicy):
             observation_space,
             action_space,
             lr_schedule,
-            *args,
             features_extractor_class=features_extractor_class,
             **kwargs,
         )

@@ -20,7 +20,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.mqlc.arbitration import arbitrate
 from sb3_mqlc.mqlc.policies import IndividualQPolicy
@@ -92,8 +92,7 @@ class VDNPolicy(IndividualQPolicy):
         self.mixer_class = mixer_class or self.mixer_class_default
         self.mixer_kwargs = dict(mixer_kwargs or {})
         self.state_dim = int(np.prod(observation_space.shape))
-        low, high = np.asarray(observation_space.low), np.asarray(observation_space.high)
-        self.agent_observation_space = spaces.Box(low[0], high[0], dtype=observation_space.dtype)
+        self.agent_observation_space = agent_space(observation_space)
         self.exploration_rate = 0.0  # epsilon, set by the algorithm (used only when deterministic=False)
         self._build(lr_schedule)
 

@@ -178,7 +178,7 @@ class VDN(OffPolicyAlgorithm):
         self._update_learning_rate(self.policy.optimizer)
         logs: dict[str, list[float]] = {"loss": [], "q_tot": []}
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[arg-type]
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             losses = self.compute_losses(data)  # type: ignore[arg-type]
             self.policy.optimizer.zero_grad()
             losses["loss"].backward()

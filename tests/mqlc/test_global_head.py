@@ -16,7 +16,7 @@ from sb3_mqlc import MQLC
 from sb3_mqlc.common.joint_actions import joint_index
 from sb3_mqlc.mqlc.arbitration import arbitrate, arbitrate_candidates, cap_proposals
 from sb3_mqlc.mqlc.policies import JointActionQNetwork
-from tests.mqlc.conftest import SMALL_NETS, SpacesEnv, joint_box
+from tests.helpers import SMALL_NETS, SpacesEnv, joint_box
 from tests.mqlc.test_mqlc import fixed_batch, small
 
 ACTION_INPUT = {"global_head": "action_input", "global_net_arch": [16]}

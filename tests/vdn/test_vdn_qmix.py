@@ -12,14 +12,10 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_mqlc import QMIX, VDN
 from sb3_mqlc.qmix import QMixer
-from tests.mqlc.conftest import SMALL_NETS, SpacesEnv, joint_box, make_tiny_env
-from tests.mqlc.test_mqlc import fixed_batch, set_constant_head
+from tests.helpers import SMALL_NETS, SpacesEnv, joint_box, make_tiny_env
+from tests.mqlc.test_mqlc import fixed_batch, set_constant_head, small
 
 ALGOS = (VDN, QMIX)
-
-
-def small(policy: str = "MultiAgentHighway", **kwargs) -> dict:
-    return dict(policy_kwargs=SMALL_NETS[policy], learning_starts=20, buffer_size=500, **kwargs)
 
 
 def set_constant_mixer(mixer: QMixer, w_1, b_1, w_final, v: float) -> None:
