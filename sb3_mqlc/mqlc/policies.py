@@ -2,7 +2,11 @@
 
 - Individual Q_theta(o_i, .) -> 5 values, one network shared by all agents (parameter sharing).
 - Global Q_omega(s, .) -> 5^N values over the joint observation ``s = (o_1, ..., o_N)``; joint
-  index ``sum_i a_i 5^i`` (:mod:`sb3_mqlc.common.joint_actions`).
+  index ``sum_i a_i 5^i`` (:mod:`sb3_mqlc.common.joint_actions`). The paper's head, the default
+  (``global_head="joint_output"``).
+- Or ``global_head="action_input"``: Q_omega(s, a) -> 1 value for a given joint action
+  (:class:`JointActionQNetwork`), whose size grows linearly in N; the arbiter scores only the
+  Cartesian product of the proposals (:func:`~sb3_mqlc.mqlc.arbitration.arbitrate_candidates`).
 - Each has a target copy with its own features extractor; no layer is shared between the two.
 - :func:`~sb3_mqlc.mqlc.arbitration.arbitrate` (Algorithm 1, execution) lives in ``arbitration.py``.
 """
@@ -19,12 +23,21 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, n_joint_actions
+from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_action_table, joint_index, n_joint_actions
 from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.common.urgency import UrgencyConfig, urgency
 from sb3_mqlc.common.validation import check_float, check_int
-from sb3_mqlc.mqlc.arbitration import ArbitrationResult, arbitrate, check_arbitration
+from sb3_mqlc.mqlc.arbitration import (
+    DEFAULT_MAX_CANDIDATES,
+    ArbitrationResult,
+    arbitrate,
+    arbitrate_candidates,
+    check_arbitration,
+)
+
+GLOBAL_HEADS = ("joint_output", "action_input")
+"""``joint_output``: one output per joint action (5^N, the paper's); ``action_input``: Q_omega(s, a)."""
 
 
 class MQLCQNetwork(BasePolicy):
@@ -110,7 +123,138 @@ class MQLCQNetwork(BasePolicy):
         return data
 
 
-class MQLCPolicy(BasePolicy):
+class JointActionQNetwork(BasePolicy):
+    """Q_omega(s, a) for a given joint action: ``MLP([ReLU(features(s)), one_hot(a_1), ..., one_hot(a_N)])``.
+
+    Its size grows as ``N * A * hidden`` instead of ``A^N * features``. The first layer is a linear
+    map of the concatenation, computed as a state part (once per env) plus one learned row per
+    ``(agent, action)`` (an embedding sum, the same function as the concatenated layer), so scoring
+    M candidates of one env costs one extractor pass and ``M * N * hidden`` additions before the
+    remaining layers.
+
+    :param observation_space: joint ``Box(N, V, F)``
+    :param action_space: ``MultiDiscrete([A] * N)``
+    :param features_extractor: its own extractor (never shared)
+    :param features_dim: the extractor's output size
+    :param net_arch: hidden layers (at least one: without a hidden layer the value would be additive
+        in the agents' actions); default ``[256]``
+    :param activation_fn: activation of the hidden layers
+    """
+
+    action_space: spaces.MultiDiscrete
+    agent_index: th.Tensor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.MultiDiscrete,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = False,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.net_arch = list(net_arch if net_arch is not None else [256])
+        if not self.net_arch:
+            raise ValueError("global_net_arch of the action-input global head needs at least one hidden layer, got []")
+        self.activation_fn = activation_fn
+        self.features_dim = features_dim
+        self.n_agents, self.n_actions = len(action_space.nvec), int(action_space.nvec[0])
+        hidden = self.net_arch[0]
+        self.state_layer = nn.Linear(features_dim, hidden)
+        self.action_embedding = nn.Parameter(th.empty(self.n_agents, self.n_actions, hidden))
+        bound = features_dim**-0.5  # nn.Linear's default range for the state columns of the same layer
+        nn.init.uniform_(self.action_embedding, -bound, bound)
+        self.q_net = nn.Sequential(activation_fn(), *create_mlp(hidden, 1, self.net_arch[1:], activation_fn))
+        self.register_buffer("agent_index", th.arange(self.n_agents), persistent=False)
+
+    def state_part(self, obs: PyTorchObs) -> th.Tensor:
+        """``(B, hidden)``: the first layer's state term, ``W_s ReLU(features(s)) + b``."""
+        return self.state_layer(th.relu(self.extract_features(obs, self.features_extractor)))
+
+    def score(self, state_part: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``(M,)`` Q_omega of joint actions ``(M, N)`` given each row's ``(M, hidden)`` state term."""
+        # one bag of N rows per candidate, summed without materialising (M, N, hidden)
+        rows = actions.long() + self.agent_index * self.n_actions
+        action_part = nn.functional.embedding_bag(rows, self.action_embedding.view(-1, self.net_arch[0]), mode="sum")
+        return self.q_net(state_part + action_part).squeeze(-1)
+
+    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:
+        """``(B,)`` Q_omega(s_b, a_b) for ``(B, N, V, F)`` observations and ``(B, N)`` joint actions."""
+        return self.score(self.state_part(obs), actions)
+
+    def score_candidates(self, obs: PyTorchObs, env_index: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``(M,)`` Q_omega of candidate ``actions[m]`` in env ``env_index[m]`` (one extractor pass per env)."""
+        return self.score(self.state_part(obs)[env_index], actions)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        raise NotImplementedError("the action-input global Q scores given joint actions; MQLCPolicy arbitrates")
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            net_arch=self.net_arch,
+            features_dim=self.features_dim,
+            activation_fn=self.activation_fn,
+            features_extractor=self.features_extractor,
+        )
+        return data
+
+
+class IndividualQPolicy(BasePolicy):
+    """What every policy with a shared individual network needs (MQLC's, VDN's, QMIX's).
+
+    Subclasses set ``n_agents``, ``n_actions``, ``agent_observation_space``, ``net_arch``,
+    ``activation_fn`` and build ``individual_q`` / ``individual_q_target`` with
+    :meth:`make_individual_q`.
+    """
+
+    n_agents: int
+    n_actions: int
+    agent_observation_space: spaces.Box
+    net_arch: list[int] | None
+    activation_fn: type[nn.Module]
+    individual_q: MQLCQNetwork
+    individual_q_target: MQLCQNetwork
+
+    def _make_q(
+        self,
+        obs_space: spaces.Space,
+        act_space: spaces.Discrete,
+        extractor_class: type[BaseFeaturesExtractor],
+        extractor_kwargs: dict[str, Any],
+    ) -> MQLCQNetwork:
+        extractor = extractor_class(obs_space, **extractor_kwargs)
+        return MQLCQNetwork(
+            obs_space,
+            act_space,
+            extractor,
+            extractor.features_dim,
+            self.net_arch,
+            self.activation_fn,
+            normalize_images=self.normalize_images,
+        ).to(self.device)
+
+    def make_individual_q(self) -> MQLCQNetwork:
+        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
+        return self._make_q(
+            self.agent_observation_space,
+            spaces.Discrete(self.n_actions),
+            self.features_extractor_class,
+            self.features_extractor_kwargs,
+        )
+
+    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
+        net = self.individual_q_target if target else self.individual_q
+        batch = obs.shape[0]
+        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
+
+
+class MQLCPolicy(IndividualQPolicy):
     """Individual and global Q networks (+ targets), two optimisers and the arbiter.
 
     :param observation_space: joint ``Box(N, V, F)``
@@ -132,10 +276,17 @@ class MQLCPolicy(BasePolicy):
     :param top_n: proposals of a low-priority agent (Table 3 context: 2)
     :param urgency_threshold: epsilon of Eq. 13
     :param urgency_kwargs: :class:`~sb3_mqlc.common.urgency.UrgencyConfig` fields (incl. alpha)
-    :param max_joint_actions: bound on the global head's size
+    :param max_joint_actions: bound on the global head's size (``"joint_output"`` only)
+    :param global_head: ``"joint_output"`` (the paper's: one output per joint action, 5^N) or
+        ``"action_input"`` (:class:`JointActionQNetwork`: Q_omega(s, a), any N)
+    :param global_net_arch: hidden layers of the action-input head (default ``[256]``)
+    :param max_candidates: cap on the joint actions the action-input head scores per env
+        (:func:`~sb3_mqlc.mqlc.arbitration.cap_proposals`)
     """
 
-    joint_table: th.Tensor  # (A^N, N) buffer: row j holds the agent actions of joint index j
+    global_q: MQLCQNetwork | JointActionQNetwork
+    global_q_target: MQLCQNetwork | JointActionQNetwork
+    joint_table: th.Tensor | None  # (A^N, N) for the joint-output head (row j: the actions of joint index j), else None
 
     def __init__(
         self,
@@ -156,8 +307,16 @@ class MQLCPolicy(BasePolicy):
         urgency_threshold: float = 1.0,
         urgency_kwargs: dict[str, Any] | None = None,
         max_joint_actions: int = MAX_JOINT_ACTIONS,
+        global_head: str = "joint_output",
+        global_net_arch: list[int] | None = None,
+        max_candidates: int = DEFAULT_MAX_CANDIDATES,
     ) -> None:
-        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, max_joint_actions)
+        if global_head not in GLOBAL_HEADS:
+            raise ValueError(f"global_head must be one of {GLOBAL_HEADS}, got {global_head!r}")
+        if isinstance(max_candidates, bool) or not isinstance(max_candidates, int) or max_candidates < 1:
+            raise ValueError(f"max_candidates must be an integer >= 1, got {max_candidates!r}")
+        bound = max_joint_actions if global_head == "joint_output" else None
+        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, bound)
         super().__init__(
             observation_space,
             action_space,
@@ -180,6 +339,9 @@ class MQLCPolicy(BasePolicy):
         self.urgency_threshold = urgency_threshold
         self.urgency_kwargs = urgency_kwargs or {}
         self.max_joint_actions = int(max_joint_actions)
+        self.global_head = global_head
+        self.global_net_arch = None if global_net_arch is None else list(global_net_arch)
+        self.max_candidates = int(max_candidates)
         # exploration state, set by the algorithm (used only when deterministic=False)
         self.exploration_rate = 0.0
         self.temperature: float | None = None
@@ -187,8 +349,12 @@ class MQLCPolicy(BasePolicy):
         self.last_urgency: th.Tensor | None = None
 
         self.agent_observation_space = agent_space(observation_space)
-        self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
-        self.register_buffer("joint_table", joint_action_table(self.n_agents, self.n_actions), persistent=False)
+        if global_head == "joint_output":
+            self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
+            table = joint_action_table(self.n_agents, self.n_actions)
+            self.register_buffer("joint_table", table, persistent=False)
+        else:  # no A^N table: the arbiter enumerates the proposals' product
+            self.register_buffer("joint_table", None, persistent=False)
         self._build(lr_schedule)
 
     # --- arbitration settings (owned here; MQLC exposes them as aliases) ---------------------
@@ -260,29 +426,22 @@ class MQLCPolicy(BasePolicy):
                 pass
         return self.optimizer_class(net.parameters(), lr=lr, **kwargs)  # type: ignore[call-arg]
 
-    def _make_q(self, obs_space, act_space, extractor_class, extractor_kwargs) -> MQLCQNetwork:
-        extractor = extractor_class(obs_space, **extractor_kwargs)
-        return MQLCQNetwork(
-            obs_space,
-            act_space,
-            extractor,
-            extractor.features_dim,
-            self.net_arch,
-            self.activation_fn,
-            normalize_images=self.normalize_images,
-        ).to(self.device)
-
-    def make_individual_q(self) -> MQLCQNetwork:
-        """A fresh individual network (its own extractor) over one agent's ``(V, F)`` observation."""
-        return self._make_q(
-            self.agent_observation_space,
-            spaces.Discrete(self.n_actions),
-            self.features_extractor_class,
-            self.features_extractor_kwargs,
-        )
-
-    def make_global_q(self) -> MQLCQNetwork:
+    def make_global_q(self) -> MQLCQNetwork | JointActionQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
+        if self.global_head == "action_input":
+            assert isinstance(self.action_space, spaces.MultiDiscrete)  # checked in __init__
+            extractor = self.global_features_extractor_class(
+                self.observation_space, **self.global_features_extractor_kwargs
+            )
+            return JointActionQNetwork(
+                self.observation_space,
+                self.action_space,
+                extractor,
+                extractor.features_dim,
+                self.global_net_arch,
+                self.activation_fn,
+                normalize_images=self.normalize_images,
+            ).to(self.device)
         return self._make_q(
             self.observation_space,
             self.joint_action_space,
@@ -290,11 +449,13 @@ class MQLCPolicy(BasePolicy):
             self.global_features_extractor_kwargs,
         )
 
-    def individual_q_values(self, obs: th.Tensor, target: bool = False) -> th.Tensor:
-        """``(B, N, A)`` Q_theta (or its target) of every agent's observation in ``(B, N, V, F)``."""
-        net = self.individual_q_target if target else self.individual_q
-        batch = obs.shape[0]
-        return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
+    def global_q_at(self, obs: th.Tensor, actions: th.Tensor, target: bool = False) -> th.Tensor:
+        """``(B, 1)`` Q_omega (or its target) of ``(B, N, V, F)`` observations at ``(B, N)`` joint actions."""
+        net = self.global_q_target if target else self.global_q
+        if isinstance(net, JointActionQNetwork):
+            return net(obs, actions).unsqueeze(1)
+        # only the output row of each joint action of the 5^N-wide head (the losses need one per sample)
+        return net.forward_at(obs, joint_index(actions, self.n_actions))
 
     def urgency(self, obs: th.Tensor) -> th.Tensor:
         """``(B, N)`` urgency (Eq. 14) of every agent."""
@@ -308,6 +469,10 @@ class MQLCPolicy(BasePolicy):
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
         urgency_values = self.urgency(obs)
+        if isinstance(self.global_q, JointActionQNetwork):
+            result = self._arbitrate_candidates(obs, urgency_values, deterministic)
+            self.last_arbitration, self.last_urgency = result, urgency_values
+            return result.actions
         result = arbitrate(
             self.individual_q_values(obs),
             urgency_values,
@@ -322,11 +487,30 @@ class MQLCPolicy(BasePolicy):
         self.last_arbitration, self.last_urgency = result, urgency_values
         return result.actions
 
+    def _arbitrate_candidates(
+        self, obs: th.Tensor, urgency_values: th.Tensor, deterministic: bool
+    ) -> ArbitrationResult:
+        global_q = self.global_q
+        assert isinstance(global_q, JointActionQNetwork)
+        return arbitrate_candidates(
+            self.individual_q_values(obs),
+            urgency_values,
+            lambda env_index, actions: global_q.score_candidates(obs, env_index, actions),
+            arbitration=self.arbitration,
+            top_n=self.top_n,
+            urgency_threshold=self.urgency_threshold,
+            exploration_rate=0.0 if deterministic else self.exploration_rate,
+            temperature=None if deterministic else self.temperature,
+            max_candidates=self.max_candidates,
+        )
+
     def _global_q_values(self, obs: th.Tensor, allowed: th.Tensor) -> th.Tensor:
         """Q_omega where ``allowed``: only those output rows when they are few, else the full head."""
+        global_q = self.global_q
+        assert isinstance(global_q, MQLCQNetwork)
         if 4 * int(allowed.sum()) < allowed.numel():
-            return self.global_q.forward_subset(obs, allowed)
-        return self.global_q(obs)
+            return global_q.forward_subset(obs, allowed)
+        return global_q(obs)
 
     def set_training_mode(self, mode: bool) -> None:
         self.individual_q.set_training_mode(mode)
@@ -350,6 +534,9 @@ class MQLCPolicy(BasePolicy):
             urgency_threshold=self.urgency_threshold,
             urgency_kwargs=self.urgency_kwargs,
             max_joint_actions=self.max_joint_actions,
+            global_head=self.global_head,
+            global_net_arch=self.global_net_arch,
+            max_candidates=self.max_candidates,
         )
         return data
 
