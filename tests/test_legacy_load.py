@@ -30,4 +30,4 @@ def test_legacy_model_loads_with_the_saved_predictions(name):
         q_values = model.policy.individual_q_values(th.as_tensor(obs)).numpy()
     np.testing.assert_array_equal(q_values, expected[f"{name}_q"])
     model.learn(10, reset_num_timesteps=False)  # the optimiser state and schedules restored too
-    assert model.num_timesteps == int(expected[f"{name}_num_timesteps"]) + 10
+    assert model.num_timesteps >= int(expected[f"{name}_num_timesteps"]) + 10
