@@ -7,32 +7,21 @@ See ``docs/mqlc.md``.
 
 from __future__ import annotations
 
-import io
-import pathlib
-import warnings
 from collections.abc import Sequence
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.save_util import load_from_zip_file
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import (
-    FloatSchedule,
-    LinearSchedule,
-    get_parameters_by_name,
-    polyak_update,
-    update_learning_rate,
-)
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import FloatSchedule, update_learning_rate
 from torch.nn import functional as F
 
-from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
+from sb3_mqlc.common.buffers import JointReplayBufferSamples
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS
+from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import urgency
 from sb3_mqlc.common.validation import (
@@ -40,18 +29,24 @@ from sb3_mqlc.common.validation import (
     check_choice,
     check_feature_wrappers,
     check_floats,
-    check_int,
     check_mqlc_kwargs,
 )
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
-from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy
-
-SelfMQLC = TypeVar("SelfMQLC", bound="MQLC")
+from sb3_mqlc.mqlc.policies import (
+    JointActionQNetwork,
+    MlpPolicy,
+    MQLCPolicy,
+    MQLCQNetwork,
+    MultiAgentHighwayPolicy,
+)
 
 EXPLORATION_RULES = ("epsilon", "boltzmann")
 
 ARBITRATION_SETTINGS = ("arbitration", "top_n", "urgency_threshold", "urgency_kwargs")
 """The policy's arbitration settings, which :class:`MQLC` exposes as aliases."""
+
+LEGACY_ATTRIBUTES = ("global_batch_norm_stats", "global_batch_norm_stats_target")
+"""Saved by models before the joint off-policy base class (now part of ``batch_norm_stats``)."""
 
 
 def arbitration_policy_kwargs(
@@ -110,7 +105,7 @@ def _policy_alias(name: str) -> property:
     return property(get, set, doc=f"Alias of ``policy.{name}`` (the policy owns it).")
 
 
-class MQLC(OffPolicyAlgorithm):
+class MQLC(JointOffPolicyAlgorithm):
     """Mix Q-learning for Lane Changing (MQLC).
 
     An individual Q network (shared by all agents) and a global Q network over the joint action,
@@ -168,9 +163,13 @@ class MQLC(OffPolicyAlgorithm):
         "MultiAgentHighway": MultiAgentHighwayPolicy,
         "MlpPolicy": MlpPolicy,
     }
+    target_networks: ClassVar[tuple[str, ...]] = ("individual_q", "global_q")
+    optimizer_names: ClassVar[tuple[str, ...]] = ("optimizer", "global_optimizer")
+    unsaved_attributes: ClassVar[tuple[str, ...]] = ("_k",)
+    log_name: ClassVar[str] = "MQLC"
     policy: MQLCPolicy
-    replay_buffer: JointReplayBuffer
-    exploration_schedule: Schedule
+    individual_q: MQLCQNetwork
+    global_q: MQLCQNetwork | JointActionQNetwork
     global_lr_schedule: Schedule
 
     def __init__(
@@ -228,21 +227,22 @@ class MQLC(OffPolicyAlgorithm):
             gamma,
             train_freq,
             gradient_steps,
-            action_noise=None,
-            replay_buffer_class=replay_buffer_class or JointReplayBuffer,
-            replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
-            policy_kwargs=arbitration_policy_kwargs(
+            replay_buffer_class,
+            replay_buffer_kwargs,
+            optimize_memory_usage,
+            target_update_interval,
+            exploration_fraction,
+            exploration_initial_eps,
+            exploration_final_eps,
+            max_grad_norm,
+            stats_window_size,
+            tensorboard_log,
+            arbitration_policy_kwargs(
                 policy_kwargs, arbitration, top_n, urgency_threshold, speed_variance_weight, urgency_kwargs
             ),
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=device,
-            seed=seed,
-            sde_support=False,
-            supported_action_spaces=None,  # checked below, with ValueError / TypeError
-            support_multi_env=True,
+            verbose,
+            seed,
+            device,
         )
         self.max_joint_actions = int(max_joint_actions)
         # (load builds the model without its policy_kwargs first: _setup_model checks then)
@@ -251,19 +251,12 @@ class MQLC(OffPolicyAlgorithm):
                 self.observation_space, self.action_space, self._joint_action_bound()
             )
         self.global_learning_rate = global_learning_rate
-        self.target_update_interval = target_update_interval
         self.exploration = exploration
-        self.exploration_fraction = exploration_fraction
-        self.exploration_initial_eps = exploration_initial_eps
-        self.exploration_final_eps = exploration_final_eps
         self.boltzmann_initial_temperature = boltzmann_initial_temperature
         self.boltzmann_final_temperature = boltzmann_final_temperature
-        self.max_grad_norm = max_grad_norm
         self.reg_coef = float(reg_coef)
         self.agent_weights = agent_weights
         self.policy_kwargs["max_joint_actions"] = self.max_joint_actions
-        self._n_calls = 0
-        self.exploration_rate = 0.0  # epsilon, or the Boltzmann temperature
         if _init_setup_model:
             self._setup_model()
 
@@ -273,28 +266,18 @@ class MQLC(OffPolicyAlgorithm):
             self.observation_space, self.action_space, self._joint_action_bound()
         )
         _adopt_legacy_arbitration_settings(self.__dict__, self.policy_kwargs)
-        super()._setup_model()
-        self._create_aliases()
-        self.batch_norm_stats = get_parameters_by_name(self.individual_q, ["running_"])
-        self.batch_norm_stats_target = get_parameters_by_name(self.individual_q_target, ["running_"])
-        self.global_batch_norm_stats = get_parameters_by_name(self.global_q, ["running_"])
-        self.global_batch_norm_stats_target = get_parameters_by_name(self.global_q_target, ["running_"])
+        for name in LEGACY_ATTRIBUTES:  # saved by models of the old layout, rebuilt below
+            self.__dict__.pop(name, None)
+        super()._setup_model()  # aliases, targets, exploration schedule (epsilon or T; self.exploration_rate)
         self.global_lr_schedule = FloatSchedule(self.global_learning_rate)
         update_learning_rate(self.policy.global_optimizer, self.global_lr_schedule(1.0))
-        if self.exploration == "epsilon":
-            start, end = self.exploration_initial_eps, self.exploration_final_eps
-        else:
-            start, end = self.boltzmann_initial_temperature, self.boltzmann_final_temperature
-        self.exploration_schedule = LinearSchedule(start, end, self.exploration_fraction)
         self._k = self._agent_weight_tensor()
-        self._set_policy_exploration()  # after load: predict(deterministic=False) explores at the saved rate
         check_feature_wrappers(self.env, type(self).__name__)
-        if self.n_envs > 1 and self.n_envs > self.target_update_interval:
-            warnings.warn(
-                f"n_envs={self.n_envs} > target_update_interval={self.target_update_interval}: the targets "
-                "will be updated after every env.step() call",
-                stacklevel=2,
-            )
+
+    def _exploration_range(self) -> tuple[float, float]:
+        if self.exploration == "epsilon":
+            return self.exploration_initial_eps, self.exploration_final_eps
+        return self.boltzmann_initial_temperature, self.boltzmann_final_temperature
 
     def _joint_action_bound(self) -> int | None:
         """``max_joint_actions`` for the paper's 5^N head; no bound for the action-input head."""
@@ -319,25 +302,6 @@ class MQLC(OffPolicyAlgorithm):
     def speed_variance_weight(self) -> float:
         """alpha of Eq. 14, as the policy's urgency config holds it."""
         return self.policy.urgency_config.speed_variance_weight
-
-    def _create_aliases(self) -> None:
-        self.individual_q = self.policy.individual_q
-        self.individual_q_target = self.policy.individual_q_target
-        self.global_q = self.policy.global_q
-        self.global_q_target = self.policy.global_q_target
-
-    # --- collection ------------------------------------------------------------------------------
-    def _on_step(self) -> None:
-        """Target updates every ``target_update_interval`` env steps; exploration schedule."""
-        self._n_calls += 1
-        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
-            polyak_update(self.individual_q.parameters(), self.individual_q_target.parameters(), self.tau)
-            polyak_update(self.global_q.parameters(), self.global_q_target.parameters(), self.tau)
-            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-            polyak_update(self.global_batch_norm_stats, self.global_batch_norm_stats_target, 1.0)
-        self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
-        self._set_policy_exploration()
-        self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """SB3's ``set_env``, refusing the wrappers that change the features MQLC reads."""
@@ -401,101 +365,13 @@ class MQLC(OffPolicyAlgorithm):
         loss = loss_glo + loss_ind + self.reg_coef * loss_reg
         return {"loss": loss, "loss_ind": loss_ind, "loss_glo": loss_glo, "loss_reg": loss_reg}
 
-    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
+    def _update_learning_rates(self) -> None:
+        super()._update_learning_rates()
         global_lr = self.global_lr_schedule(self._current_progress_remaining)
         update_learning_rate(self.policy.global_optimizer, global_lr)
         self.logger.record("train/global_learning_rate", global_lr)
-        logs: dict[str, list[float]] = {"loss": [], "loss_ind": [], "loss_glo": [], "loss_reg": []}
-        for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            losses = self.compute_losses(data)  # type: ignore[arg-type]
-            self.policy.optimizer.zero_grad()
-            self.policy.global_optimizer.zero_grad()
-            losses["loss"].backward()
-            th.nn.utils.clip_grad_norm_(self.individual_q.parameters(), self.max_grad_norm)
-            th.nn.utils.clip_grad_norm_(self.global_q.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
-            self.policy.global_optimizer.step()
-            for key, value in losses.items():
-                logs[key].append(value.item())
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        for key, values in logs.items():
-            self.logger.record(f"train/{key}", float(np.mean(values)))
 
     # --- API -------------------------------------------------------------------------------------
-    def learn(
-        self: SelfMQLC,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "MQLC",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfMQLC:
-        """Train for ``total_timesteps`` joint env steps (summed over the parallel envs)."""
-        check_int("total_timesteps", total_timesteps, 0)
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
     def set_arbitration(self, arbitration: str) -> None:
         """Switch the arbitration mode of a trained model (e.g. to evaluate an ablation)."""
         self.arbitration = arbitration
-
-    def _excluded_save_params(self) -> list[str]:
-        return [
-            *super()._excluded_save_params(),
-            "individual_q",
-            "individual_q_target",
-            "global_q",
-            "global_q_target",
-            "_k",
-        ]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "policy.optimizer", "policy.global_optimizer"], []
-
-    @classmethod
-    def load(
-        cls: type[SelfMQLC],
-        path: str | pathlib.Path | io.BufferedIOBase,
-        env: GymEnv | None = None,
-        device: th.device | str = "auto",
-        custom_objects: dict[str, Any] | None = None,
-        print_system_info: bool = False,
-        force_reset: bool = True,
-        **kwargs: Any,
-    ) -> SelfMQLC:
-        """SB3's ``load``, plus a ``ValueError`` naming both agent counts when ``env`` has another N."""
-        if env is not None:
-            if isinstance(path, io.BufferedIOBase):
-                start = path.tell()
-            data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
-            if isinstance(path, io.BufferedIOBase):
-                path.seek(start)
-            saved_space = data.get("action_space") if data else None
-            env_space = env.action_space if not isinstance(env, str) else None
-            if isinstance(saved_space, spaces.MultiDiscrete) and isinstance(env_space, spaces.MultiDiscrete):
-                saved_n, env_n = len(saved_space.nvec), len(env_space.nvec)
-                if saved_n != env_n:
-                    raise ValueError(
-                        f"the saved model controls {saved_n} agents but the env has {env_n} agents; "
-                        f"load it with an env of {saved_n} controlled vehicles (or train a new model)"
-                    )
-        return super().load(
-            path,
-            env=env,
-            device=device,
-            custom_objects=custom_objects,
-            print_system_info=print_system_info,
-            force_reset=force_reset,
-            **kwargs,
-        )

@@ -8,25 +8,23 @@ replay buffer, individual network and extractors as MQLC. See ``docs/vdn_qmix.md
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
-import numpy as np
 import torch as th
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_name, polyak_update
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from torch import nn
 from torch.nn import functional as F
 
-from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
+from sb3_mqlc.common.buffers import JointReplayBufferSamples
+from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
 from sb3_mqlc.common.spaces import check_joint_spaces
+from sb3_mqlc.mqlc.policies import MQLCQNetwork
 from sb3_mqlc.vdn.policies import MlpPolicy, MultiAgentHighwayPolicy, VDNPolicy
 
-SelfVDN = TypeVar("SelfVDN", bound="VDN")
 
-
-class VDN(OffPolicyAlgorithm):
+class VDN(JointOffPolicyAlgorithm):
     """Value decomposition: one TD loss on ``Q_tot = mix(Q_1, ..., Q_N; s)`` with the global reward.
 
     ``loss = mean_b (R + gamma (1 - d) mix^(max_a Q̂_theta(o'_1, a), ..., max_a Q̂_theta(o'_N, a); s')
@@ -67,9 +65,10 @@ class VDN(OffPolicyAlgorithm):
         "MultiAgentHighway": MultiAgentHighwayPolicy,
         "MlpPolicy": MlpPolicy,
     }
+    target_networks: ClassVar[tuple[str, ...]] = ("individual_q", "mixer")
     policy: VDNPolicy
-    replay_buffer: JointReplayBuffer
-    exploration_schedule: Schedule
+    individual_q: MQLCQNetwork
+    mixer: nn.Module
 
     def __init__(
         self,
@@ -110,57 +109,28 @@ class VDN(OffPolicyAlgorithm):
             gamma,
             train_freq,
             gradient_steps,
-            action_noise=None,
-            replay_buffer_class=replay_buffer_class or JointReplayBuffer,
-            replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
-            policy_kwargs=policy_kwargs,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=device,
-            seed=seed,
-            sde_support=False,
-            supported_action_spaces=None,  # checked below, with ValueError / TypeError
-            support_multi_env=True,
+            replay_buffer_class,
+            replay_buffer_kwargs,
+            optimize_memory_usage,
+            target_update_interval,
+            exploration_fraction,
+            exploration_initial_eps,
+            exploration_final_eps,
+            max_grad_norm,
+            stats_window_size,
+            tensorboard_log,
+            policy_kwargs,
+            verbose,
+            seed,
+            device,
         )
         if getattr(self, "action_space", None) is not None:  # unset when loading without an env
             check_joint_spaces(self.observation_space, self.action_space, None)
-        if target_update_interval < 1:
-            raise ValueError(f"target_update_interval must be >= 1, got {target_update_interval!r}")
-        self.target_update_interval = target_update_interval
-        self.exploration_fraction = exploration_fraction
-        self.exploration_initial_eps = exploration_initial_eps
-        self.exploration_final_eps = exploration_final_eps
-        self.max_grad_norm = max_grad_norm
-        self._n_calls = 0
-        self.exploration_rate = 0.0
         if _init_setup_model:
             self._setup_model()
 
-    def _setup_model(self) -> None:
-        super()._setup_model()
-        self.individual_q = self.policy.individual_q
-        self.individual_q_target = self.policy.individual_q_target
-        self.mixer = self.policy.mixer
-        self.mixer_target = self.policy.mixer_target
-        self._online = [*self.individual_q.parameters(), *self.mixer.parameters()]
-        self._target = [*self.individual_q_target.parameters(), *self.mixer_target.parameters()]
-        self.batch_norm_stats = get_parameters_by_name(self.individual_q, ["running_"])
-        self.batch_norm_stats_target = get_parameters_by_name(self.individual_q_target, ["running_"])
-        self.exploration_schedule = LinearSchedule(
-            self.exploration_initial_eps, self.exploration_final_eps, self.exploration_fraction
-        )
-
-    def _on_step(self) -> None:
-        """Target updates every ``target_update_interval`` env steps; epsilon schedule."""
-        self._n_calls += 1
-        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
-            polyak_update(self._online, self._target, self.tau)
-            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-        self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
+    def _set_policy_exploration(self) -> None:
         self.policy.exploration_rate = self.exploration_rate
-        self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def compute_losses(self, data: JointReplayBufferSamples) -> dict[str, th.Tensor]:
         """The TD loss of ``Q_tot`` on one batch of joint transitions (``loss``; ``q_tot``: its mean)."""
@@ -172,57 +142,3 @@ class VDN(OffPolicyAlgorithm):
         q_taken = self.policy.individual_q_values(data.observations).gather(2, data.actions.long().unsqueeze(-1))
         q_tot = self.policy.mix(q_taken.squeeze(-1), data.observations)  # (B, 1)
         return {"loss": F.mse_loss(q_tot, target), "q_tot": q_tot.mean().detach()}
-
-    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
-        logs: dict[str, list[float]] = {"loss": [], "q_tot": []}
-        for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            losses = self.compute_losses(data)  # type: ignore[arg-type]
-            self.policy.optimizer.zero_grad()
-            losses["loss"].backward()
-            th.nn.utils.clip_grad_norm_(self._online, self.max_grad_norm)
-            self.policy.optimizer.step()
-            for key, value in losses.items():
-                logs[key].append(value.item())
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        for key, values in logs.items():
-            self.logger.record(f"train/{key}", float(np.mean(values)))
-
-    def learn(
-        self: SelfVDN,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str = "",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfVDN:
-        """Train for ``total_timesteps`` joint env steps (summed over the parallel envs).
-
-        ``tb_log_name`` defaults to the class name (``"VDN"``, ``"QMIX"``).
-        """
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name or type(self).__name__,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
-
-    def _excluded_save_params(self) -> list[str]:
-        return [
-            *super()._excluded_save_params(),
-            "individual_q",
-            "individual_q_target",
-            "mixer",
-            "mixer_target",
-            "_online",
-            "_target",
-        ]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "policy.optimizer"], []
