@@ -11,6 +11,7 @@ This module knows nothing of the algorithms built on it.
 
 from __future__ import annotations
 
+import inspect
 import io
 import pathlib
 import warnings
@@ -273,6 +274,22 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+
+
+def base_settings(arguments: dict[str, Any], **overrides: Any) -> dict[str, Any]:
+    """The keyword arguments of :class:`JointOffPolicyAlgorithm` (all but ``policy`` and ``env``) out
+    of a subclass constructor's ``arguments`` (its ``locals()``), with ``overrides`` winning.
+
+    Written out once here rather than as a 24-name pass-through in every subclass; a parameter the
+    subclass lacks is a ``KeyError`` naming it at the first construction.
+
+    :param arguments: the subclass constructor's arguments by name
+    :param overrides: values to pass instead of the subclass's own (e.g. a completed ``policy_kwargs``)
+    """
+    names = [
+        n for n in inspect.signature(JointOffPolicyAlgorithm.__init__).parameters if n not in ("self", "policy", "env")
+    ]
+    return {name: overrides[name] if name in overrides else arguments[name] for name in names}
 
 
 def check_agent_count(

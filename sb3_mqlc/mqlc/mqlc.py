@@ -21,7 +21,7 @@ from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
 from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS
-from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
+from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm, base_settings
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import urgency
 from sb3_mqlc.common.validation import (
@@ -219,30 +219,12 @@ class MQLC(JointOffPolicyAlgorithm):
         super().__init__(
             policy,
             env,
-            learning_rate,
-            buffer_size,
-            learning_starts,
-            batch_size,
-            tau,
-            gamma,
-            train_freq,
-            gradient_steps,
-            replay_buffer_class,
-            replay_buffer_kwargs,
-            optimize_memory_usage,
-            target_update_interval,
-            exploration_fraction,
-            exploration_initial_eps,
-            exploration_final_eps,
-            max_grad_norm,
-            stats_window_size,
-            tensorboard_log,
-            arbitration_policy_kwargs(
-                policy_kwargs, arbitration, top_n, urgency_threshold, speed_variance_weight, urgency_kwargs
+            **base_settings(
+                settings,
+                policy_kwargs=arbitration_policy_kwargs(
+                    policy_kwargs, arbitration, top_n, urgency_threshold, speed_variance_weight, urgency_kwargs
+                ),
             ),
-            verbose,
-            seed,
-            device,
         )
         self.max_joint_actions = int(max_joint_actions)
         # (load builds the model without its policy_kwargs first: _setup_model checks then)

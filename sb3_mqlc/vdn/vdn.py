@@ -18,7 +18,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
-from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
+from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm, base_settings
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.mqlc.policies import MQLCQNetwork
 from sb3_mqlc.vdn.policies import MlpPolicy, MultiAgentHighwayPolicy, VDNPolicy
@@ -98,32 +98,7 @@ class VDN(JointOffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            buffer_size,
-            learning_starts,
-            batch_size,
-            tau,
-            gamma,
-            train_freq,
-            gradient_steps,
-            replay_buffer_class,
-            replay_buffer_kwargs,
-            optimize_memory_usage,
-            target_update_interval,
-            exploration_fraction,
-            exploration_initial_eps,
-            exploration_final_eps,
-            max_grad_norm,
-            stats_window_size,
-            tensorboard_log,
-            policy_kwargs,
-            verbose,
-            seed,
-            device,
-        )
+        super().__init__(policy, env, **base_settings(locals()))
         if getattr(self, "action_space", None) is not None:  # unset when loading without an env
             check_joint_spaces(self.observation_space, self.action_space, None)
         if _init_setup_model:
