@@ -13,8 +13,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
-from typing import Any
+from typing import Any, ClassVar, TypeVar
 
 import torch as th
 from gymnasium import spaces
@@ -36,11 +37,54 @@ from sb3_mqlc.mqlc.arbitration import (
     check_arbitration,
 )
 
+ModuleT = TypeVar("ModuleT", bound=nn.Module)
+
 GLOBAL_HEADS = ("joint_output", "action_input")
 """``joint_output``: one output per joint action (5^N, the paper's); ``action_input``: Q_omega(s, a)."""
 
 
-class MQLCQNetwork(BasePolicy):
+class ExtractorQNetwork(BasePolicy):
+    """A Q network on its own features extractor: the construction and saved parameters that
+    :class:`MQLCQNetwork` and :class:`JointActionQNetwork` share.
+
+    :param observation_space: the network's observation space
+    :param action_space: the network's action space
+    :param features_extractor: its own extractor (never shared)
+    :param features_dim: the extractor's output size
+    :param net_arch: hidden layers after the features
+    :param activation_fn: activation of the hidden layers
+    :param normalize_images: unused (observations are not images)
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module],
+        normalize_images: bool = False,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.net_arch = net_arch
+        self.activation_fn = activation_fn
+        self.features_dim = features_dim
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            net_arch=self.net_arch,
+            features_dim=self.features_dim,
+            activation_fn=self.activation_fn,
+            features_extractor=self.features_extractor,
+        )
+        return data
+
+
+class MQLCQNetwork(ExtractorQNetwork):
     """A Q network: features extractor, then ReLU -> (hidden layers) -> FC to one value per action.
 
     :param observation_space: ``Box(V, F)`` (individual) or ``Box(N, V, F)`` (global)
@@ -65,11 +109,14 @@ class MQLCQNetwork(BasePolicy):
         normalize_images: bool = False,
     ) -> None:
         super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+            observation_space,
+            action_space,
+            features_extractor,
+            features_dim,
+            list(net_arch or []),
+            activation_fn,
+            normalize_images,
         )
-        self.net_arch = list(net_arch or [])
-        self.activation_fn = activation_fn
-        self.features_dim = features_dim
         self.q_net = nn.Sequential(
             nn.ReLU(), *create_mlp(features_dim, int(action_space.n), self.net_arch, activation_fn)
         )
@@ -112,18 +159,8 @@ class MQLCQNetwork(BasePolicy):
         assert isinstance(last, nn.Linear)
         return hidden, last
 
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            net_arch=self.net_arch,
-            features_dim=self.features_dim,
-            activation_fn=self.activation_fn,
-            features_extractor=self.features_extractor,
-        )
-        return data
 
-
-class JointActionQNetwork(BasePolicy):
+class JointActionQNetwork(ExtractorQNetwork):
     """Q_omega(s, a) for a given joint action: ``MLP([ReLU(features(s)), one_hot(a_1), ..., one_hot(a_N)])``.
 
     Its size grows as ``N * A * hidden`` instead of ``A^N * features``. The first layer is a linear
@@ -154,14 +191,12 @@ class JointActionQNetwork(BasePolicy):
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = False,
     ) -> None:
-        super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
-        )
-        self.net_arch = list(net_arch if net_arch is not None else [256])
-        if not self.net_arch:
+        net_arch = list(net_arch if net_arch is not None else [256])
+        if not net_arch:
             raise ValueError("global_net_arch of the action-input global head needs at least one hidden layer, got []")
-        self.activation_fn = activation_fn
-        self.features_dim = features_dim
+        super().__init__(
+            observation_space, action_space, features_extractor, features_dim, net_arch, activation_fn, normalize_images
+        )
         self.n_agents, self.n_actions = len(action_space.nvec), int(action_space.nvec[0])
         hidden = self.net_arch[0]
         self.state_layer = nn.Linear(features_dim, hidden)
@@ -193,32 +228,66 @@ class JointActionQNetwork(BasePolicy):
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         raise NotImplementedError("the action-input global Q scores given joint actions; MQLCPolicy arbitrates")
 
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            net_arch=self.net_arch,
-            features_dim=self.features_dim,
-            activation_fn=self.activation_fn,
-            features_extractor=self.features_extractor,
-        )
-        return data
-
 
 class IndividualQPolicy(BasePolicy):
-    """What every policy with a shared individual network needs (MQLC's, VDN's, QMIX's).
+    """What every policy with a shared individual network needs (MQLC's, VDN's, QMIX's): the
+    joint-space check, the individual network's construction, online / target pairs, training
+    mode and the saved constructor parameters. Subclasses build ``individual_q`` /
+    ``individual_q_target`` (:meth:`make_individual_q`, :meth:`online_and_target`) and the
+    networks in :attr:`trained_networks`, and implement ``_predict``.
 
-    Subclasses set ``n_agents``, ``n_actions``, ``agent_observation_space``, ``net_arch``,
-    ``activation_fn`` and build ``individual_q`` / ``individual_q_target`` with
-    :meth:`make_individual_q`.
+    :param observation_space: joint ``Box(N, V, F)``
+    :param action_space: ``MultiDiscrete([5] * N)``
+    :param joint_action_bound: largest allowed ``5^N`` (``None``: no bound)
+    :param net_arch: hidden layers of the Q heads after the features
+    :param activation_fn: activation of those hidden layers
+    :param features_extractor_class: extractor of the individual network
+    :param features_extractor_kwargs: its kwargs
+    :param normalize_images: unused (observations are not images)
+    :param optimizer_class: the optimiser class
+    :param optimizer_kwargs: its kwargs, excluding the learning rate
     """
 
-    n_agents: int
-    n_actions: int
-    agent_observation_space: spaces.Box
-    net_arch: list[int] | None
-    activation_fn: type[nn.Module]
+    trained_networks: ClassVar[tuple[str, ...]] = ("individual_q",)
+    """The online networks that ``set_training_mode`` switches (targets stay in eval mode)."""
     individual_q: MQLCQNetwork
     individual_q_target: MQLCQNetwork
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.MultiDiscrete,
+        joint_action_bound: int | None,
+        net_arch: list[int] | None,
+        activation_fn: type[nn.Module],
+        features_extractor_class: type[BaseFeaturesExtractor],
+        features_extractor_kwargs: dict[str, Any] | None,
+        normalize_images: bool,
+        optimizer_class: type[th.optim.Optimizer],
+        optimizer_kwargs: dict[str, Any] | None,
+    ) -> None:
+        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, joint_action_bound)
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            normalize_images=normalize_images,
+        )
+        self.net_arch = net_arch
+        self.activation_fn = activation_fn
+        self.agent_observation_space = agent_space(observation_space)
+        self.exploration_rate = 0.0  # epsilon, set by the algorithm (used only when deterministic=False)
+
+    @staticmethod
+    def online_and_target(make: Callable[[], ModuleT]) -> tuple[ModuleT, ModuleT]:
+        """Two fresh networks from ``make``, the second a copy of the first in eval mode (the target)."""
+        online, target = make(), make()
+        target.load_state_dict(online.state_dict())
+        target.train(False)
+        return online, target
 
     def _make_q(
         self,
@@ -253,6 +322,27 @@ class IndividualQPolicy(BasePolicy):
         batch = obs.shape[0]
         return net(obs.reshape(batch * self.n_agents, *obs.shape[2:])).reshape(batch, self.n_agents, -1)
 
+    def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def set_training_mode(self, mode: bool) -> None:
+        for name in self.trained_networks:
+            getattr(self, name).train(mode)
+        self.training = mode
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+            lr_schedule=self._dummy_schedule,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            features_extractor_class=self.features_extractor_class,
+            features_extractor_kwargs=self.features_extractor_kwargs,
+        )
+        return data
+
 
 class MQLCPolicy(IndividualQPolicy):
     """Individual and global Q networks (+ targets), two optimisers and the arbiter.
@@ -284,6 +374,7 @@ class MQLCPolicy(IndividualQPolicy):
         (:func:`~sb3_mqlc.mqlc.arbitration.cap_proposals`)
     """
 
+    trained_networks: ClassVar[tuple[str, ...]] = ("individual_q", "global_q")
     global_q: MQLCQNetwork | JointActionQNetwork
     global_q_target: MQLCQNetwork | JointActionQNetwork
     joint_table: th.Tensor | None  # (A^N, N) for the joint-output head (row j: the actions of joint index j), else None
@@ -315,19 +406,18 @@ class MQLCPolicy(IndividualQPolicy):
             raise ValueError(f"global_head must be one of {GLOBAL_HEADS}, got {global_head!r}")
         if isinstance(max_candidates, bool) or not isinstance(max_candidates, int) or max_candidates < 1:
             raise ValueError(f"max_candidates must be an integer >= 1, got {max_candidates!r}")
-        bound = max_joint_actions if global_head == "joint_output" else None
-        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, bound)
         super().__init__(
             observation_space,
             action_space,
+            max_joint_actions if global_head == "joint_output" else None,
+            net_arch,
+            activation_fn,
             features_extractor_class,
             features_extractor_kwargs,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
-            normalize_images=normalize_images,
+            normalize_images,
+            optimizer_class,
+            optimizer_kwargs,
         )
-        self.net_arch = net_arch
-        self.activation_fn = activation_fn
         self.global_features_extractor_class = global_features_extractor_class or features_extractor_class
         self.global_features_extractor_kwargs = (
             dict(global_features_extractor_kwargs)
@@ -342,13 +432,10 @@ class MQLCPolicy(IndividualQPolicy):
         self.global_head = global_head
         self.global_net_arch = None if global_net_arch is None else list(global_net_arch)
         self.max_candidates = int(max_candidates)
-        # exploration state, set by the algorithm (used only when deterministic=False)
-        self.exploration_rate = 0.0
-        self.temperature: float | None = None
+        self.temperature: float | None = None  # Boltzmann exploration, set by the algorithm
         self.last_arbitration: ArbitrationResult | None = None
         self.last_urgency: th.Tensor | None = None
 
-        self.agent_observation_space = agent_space(observation_space)
         if global_head == "joint_output":
             self.joint_action_space = spaces.Discrete(n_joint_actions(self.n_agents, self.n_actions))
             table = joint_action_table(self.n_agents, self.n_actions)
@@ -398,14 +485,8 @@ class MQLCPolicy(IndividualQPolicy):
 
     # --- networks --------------------------------------------------------------------------------
     def _build(self, lr_schedule: Schedule) -> None:
-        self.individual_q = self.make_individual_q()
-        self.individual_q_target = self.make_individual_q()
-        self.individual_q_target.load_state_dict(self.individual_q.state_dict())
-        self.individual_q_target.set_training_mode(False)
-        self.global_q = self.make_global_q()
-        self.global_q_target = self.make_global_q()
-        self.global_q_target.load_state_dict(self.global_q.state_dict())
-        self.global_q_target.set_training_mode(False)
+        self.individual_q, self.individual_q_target = self.online_and_target(self.make_individual_q)
+        self.global_q, self.global_q_target = self.online_and_target(self.make_global_q)
         self.optimizer = self._make_optimizer(self.individual_q, lr_schedule(1))
         self.global_optimizer = self._make_optimizer(self.global_q, lr_schedule(1))
 
@@ -462,9 +543,6 @@ class MQLCPolicy(IndividualQPolicy):
         return urgency(obs, self.urgency_config)
 
     # --- acting ----------------------------------------------------------------------------------
-    def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self._predict(obs, deterministic=deterministic)
-
     def _predict(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
@@ -512,21 +590,9 @@ class MQLCPolicy(IndividualQPolicy):
             return global_q.forward_subset(obs, allowed)
         return global_q(obs)
 
-    def set_training_mode(self, mode: bool) -> None:
-        self.individual_q.set_training_mode(mode)
-        self.global_q.set_training_mode(mode)
-        self.training = mode
-
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
-            net_arch=self.net_arch,
-            activation_fn=self.activation_fn,
-            lr_schedule=self._dummy_schedule,
-            optimizer_class=self.optimizer_class,
-            optimizer_kwargs=self.optimizer_kwargs,
-            features_extractor_class=self.features_extractor_class,
-            features_extractor_kwargs=self.features_extractor_kwargs,
             global_features_extractor_class=self.global_features_extractor_class,
             global_features_extractor_kwargs=self.global_features_extractor_kwargs,
             arbitration=self.arbitration,

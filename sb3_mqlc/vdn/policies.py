@@ -20,7 +20,6 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_mqlc.common.spaces import agent_space, check_joint_spaces
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
 from sb3_mqlc.mqlc.arbitration import arbitrate
 from sb3_mqlc.mqlc.policies import IndividualQPolicy
@@ -60,6 +59,7 @@ class VDNPolicy(IndividualQPolicy):
     :param optimizer_kwargs: its kwargs, excluding the learning rate
     """
 
+    trained_networks = ("individual_q", "mixer")
     mixer_class_default: type[nn.Module] = VDNMixer
 
     def __init__(
@@ -77,34 +77,26 @@ class VDNPolicy(IndividualQPolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
-        self.n_agents, self.n_actions = check_joint_spaces(observation_space, action_space, None)
         super().__init__(
             observation_space,
             action_space,
+            None,  # no 5^N head: any number of agents
+            net_arch,
+            activation_fn,
             features_extractor_class,
             features_extractor_kwargs,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
-            normalize_images=normalize_images,
+            normalize_images,
+            optimizer_class,
+            optimizer_kwargs,
         )
-        self.net_arch = net_arch
-        self.activation_fn = activation_fn
         self.mixer_class = mixer_class or self.mixer_class_default
         self.mixer_kwargs = dict(mixer_kwargs or {})
         self.state_dim = int(np.prod(observation_space.shape))
-        self.agent_observation_space = agent_space(observation_space)
-        self.exploration_rate = 0.0  # epsilon, set by the algorithm (used only when deterministic=False)
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
-        self.individual_q = self.make_individual_q()
-        self.individual_q_target = self.make_individual_q()
-        self.individual_q_target.load_state_dict(self.individual_q.state_dict())
-        self.individual_q_target.set_training_mode(False)
-        self.mixer = self.make_mixer()
-        self.mixer_target = self.make_mixer()
-        self.mixer_target.load_state_dict(self.mixer.state_dict())
-        self.mixer_target.train(False)
+        self.individual_q, self.individual_q_target = self.online_and_target(self.make_individual_q)
+        self.mixer, self.mixer_target = self.online_and_target(self.make_mixer)
         self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
             [*self.individual_q.parameters(), *self.mixer.parameters()], lr=lr_schedule(1), **self.optimizer_kwargs
         )
@@ -118,9 +110,6 @@ class VDNPolicy(IndividualQPolicy):
         mixer = self.mixer_target if target else self.mixer
         return mixer(agent_qs, obs.reshape(obs.shape[0], -1))
 
-    def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self._predict(obs, deterministic=deterministic)
-
     def _predict(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         assert isinstance(obs, th.Tensor)
         q_values = self.individual_q_values(obs.float())
@@ -130,24 +119,9 @@ class VDNPolicy(IndividualQPolicy):
             q_values, no_urgency, None, arbitration="individual", exploration_rate=exploration_rate
         ).actions
 
-    def set_training_mode(self, mode: bool) -> None:
-        self.individual_q.set_training_mode(mode)
-        self.mixer.train(mode)
-        self.training = mode
-
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(
-            net_arch=self.net_arch,
-            activation_fn=self.activation_fn,
-            lr_schedule=self._dummy_schedule,
-            optimizer_class=self.optimizer_class,
-            optimizer_kwargs=self.optimizer_kwargs,
-            features_extractor_class=self.features_extractor_class,
-            features_extractor_kwargs=self.features_extractor_kwargs,
-            mixer_class=self.mixer_class,
-            mixer_kwargs=self.mixer_kwargs,
-        )
+        data.update(mixer_class=self.mixer_class, mixer_kwargs=self.mixer_kwargs)
         return data
 
 
