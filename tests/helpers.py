@@ -30,6 +30,9 @@ SMALL_NETS: dict[str, dict[str, Any]] = {
 }
 """policy_kwargs shrinking each MQLC policy's networks for speed."""
 
+RANDOM_SEARCH_ARGS = ["--sampler", "random", "--pruner", "none"]
+"""Optuna options of ``tune`` and rl-zoo3 alike: random sampling, no pruning (one quick trial)."""
+
 TINY_TUNE_ARGS = [
     "--scenario",
     "sparse",

@@ -47,6 +47,21 @@ def _suggest_td_basics(trial: optuna.Trial) -> dict[str, Any]:
     }
 
 
+def _suggest_epsilon_decay(trial: optuna.Trial) -> dict[str, Any]:
+    """The linear epsilon schedule's fraction and final value, in this order (DQN's and VDN's spaces)."""
+    return {
+        "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.6),
+        "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.2),
+    }
+
+
+def _recorded(trial: optuna.Trial, hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """``hyperparams``, with gamma and the batch size kept on the trial (its raw values are transformed)."""
+    trial.set_user_attr("gamma", hyperparams["gamma"])
+    trial.set_user_attr("batch_size", hyperparams["batch_size"])
+    return hyperparams
+
+
 def convert_mqlc_params(params: dict[str, Any]) -> dict[str, Any]:
     """MQLC keyword arguments from the raw values :func:`sample_mqlc_params` suggests."""
     out: dict[str, Any] = {}
@@ -99,10 +114,7 @@ def sample_mqlc_params(
         params["exploration_final_eps"] = trial.suggest_float("exploration_final_eps", 0.0, 0.2)
     else:
         params["boltzmann_final_temperature"] = trial.suggest_float("boltzmann_final_temperature", 1e-3, 0.5, log=True)
-    hyperparams = convert_mqlc_params(params)
-    trial.set_user_attr("gamma", hyperparams["gamma"])
-    trial.set_user_attr("batch_size", hyperparams["batch_size"])
-    return hyperparams
+    return _recorded(trial, convert_mqlc_params(params))
 
 
 def convert_dqn_params(params: dict[str, Any]) -> dict[str, Any]:
@@ -130,14 +142,10 @@ def sample_dqn_params(
     params = _suggest_td_basics(trial)
     params["train_freq"] = trial.suggest_int("train_freq", 1, 8)
     params["subsample_steps"] = trial.suggest_int("subsample_steps", 1, min(params["train_freq"], 4))
-    params["exploration_fraction"] = trial.suggest_float("exploration_fraction", 0.05, 0.6)
-    params["exploration_final_eps"] = trial.suggest_float("exploration_final_eps", 0.0, 0.2)
+    params |= _suggest_epsilon_decay(trial)
     params["target_update_interval"] = trial.suggest_int("target_update_interval", 10, 2000, log=True)
     params["net_arch"] = trial.suggest_categorical("net_arch", list(NET_ARCHS))
-    hyperparams = convert_dqn_params(params)
-    trial.set_user_attr("gamma", hyperparams["gamma"])
-    trial.set_user_attr("batch_size", hyperparams["batch_size"])
-    return hyperparams
+    return _recorded(trial, convert_dqn_params(params))
 
 
 def sample_qcombo_params(
@@ -174,17 +182,11 @@ def sample_vdn_params(
     """Sampler for VDN (MQLC's ranges for the knobs both have); ``additional_args["mixer"] = True``
     adds QMIX's mixer width."""
     params = _suggest_td_basics(trial)
-    params |= {
-        "target_update_interval": trial.suggest_int("target_update_interval", 10, 2000, log=True),
-        "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.6),
-        "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.2),
-    }
+    params["target_update_interval"] = trial.suggest_int("target_update_interval", 10, 2000, log=True)
+    params |= _suggest_epsilon_decay(trial)
     if additional_args.get("mixer", False):
         params["mixer_embed_dim"] = trial.suggest_categorical("mixer_embed_dim", list(MIXER_EMBED_DIMS))
-    hyperparams = convert_vdn_params(params)
-    trial.set_user_attr("gamma", hyperparams["gamma"])
-    trial.set_user_attr("batch_size", hyperparams["batch_size"])
-    return hyperparams
+    return _recorded(trial, convert_vdn_params(params))
 
 
 def sample_qmix_params(

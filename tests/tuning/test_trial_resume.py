@@ -9,6 +9,7 @@ from optuna.trial import TrialState
 
 from sb3_mqlc.cli import main
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
+from tests.helpers import RANDOM_SEARCH_ARGS
 from tests.test_resume import kill_after_first_checkpoint
 
 from .conftest import TINY_JSON
@@ -29,10 +30,7 @@ def tune_args(out, fixed) -> list[str]:
         "2",
         "--eval-episodes",
         "1",
-        "--sampler",
-        "random",
-        "--pruner",
-        "none",
+        *RANDOM_SEARCH_ARGS,
         "--no-plots",
         "--n-trials",
         "1",

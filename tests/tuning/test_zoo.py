@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import RANDOM_SEARCH_ARGS
+
 ROOT = Path(__file__).resolve().parents[2]
 
 TINY_CONF = """\
@@ -80,10 +82,7 @@ def test_rl_zoo3_optimizes_mqlc_with_our_sampler(tmp_path):
         "1",
         "--eval-episodes",
         "1",
-        "--sampler",
-        "random",
-        "--pruner",
-        "none",
+        *RANDOM_SEARCH_ARGS,
         "--no-optim-plots",
         "--storage",
         str(tmp_path / "zoo.log"),
