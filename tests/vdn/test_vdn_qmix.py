@@ -172,3 +172,18 @@ def test_compare_has_vdn_and_qmix_rows(tmp_path):
     assert any("qmix" in p for p in saved) and any("vdn" in p for p in saved), saved
     for path in tmp_path.rglob("*.zip"):
         (QMIX if "qmix" in path.as_posix() else VDN).load(path, device="cpu")
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_load_with_other_agent_count_says_both(tiny_env, tmp_path, cls):
+    cls("MlpPolicy", tiny_env, **small("MlpPolicy")).save(tmp_path / "m")  # the base class's check, as MQLC's
+    with pytest.raises(ValueError, match=r"2 agents.*3 agents"):
+        cls.load(tmp_path / "m", env=make_tiny_env(controlled_vehicles=3, vehicles_count=3))
+
+
+def test_learn_refuses_a_bad_step_count(tiny_env):
+    model = VDN("MlpPolicy", tiny_env, **small("MlpPolicy"))
+    with pytest.raises(ValueError, match="total_timesteps"):
+        model.learn(-1)
+    with pytest.raises(TypeError, match="total_timesteps"):
+        model.learn(2.5)  # type: ignore[arg-type]
