@@ -17,19 +17,19 @@ from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.controller import ControlledVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
+from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
+from sb3_mqlc.envs.compiled_sim import CompiledRoad, compiled_available, warn_fallback
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.scenarios import scenario_config
 from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
 
-N_ACTIONS = 5
-"""DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
-
-SIMULATIONS = ("fast", "reference")
-"""``config["simulation"]``: bit-identical fast code paths, or highway-env's own (docs/performance.md)."""
+SIMULATIONS = ("compiled", "fast", "reference")
+"""``config["simulation"]``: the compiled core, the pure-Python fast paths (both bit-identical to
+highway-env), or highway-env's own code (docs/performance.md)."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
@@ -64,7 +64,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "very_aggressive_share": 0.5,
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
-                "simulation": "fast",  # "fast" (sb3_mqlc.envs.fast_sim) | "reference" (stock code paths)
+                "simulation": "compiled",  # "compiled" (compiled_sim) | "fast" (fast_sim) | "reference" (stock)
                 "road_length": 10000.0,
                 "duration": 40,
                 "simulation_frequency": 15,
@@ -146,7 +146,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         network = RoadNetwork.straight_road_network(
             self.config["lanes_count"], length=self.config["road_length"], speed_limit=self.config["speed_limit"]
         )
-        road_class = FastRoad if self.config["simulation"] == "fast" else Road
+        road_class = {"compiled": CompiledRoad, "fast": FastRoad, "reference": Road}[self.simulation]
         self.road = road_class(
             network=network, np_random=self.np_random, record_history=self.config["show_trajectories"]
         )
@@ -158,7 +158,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         )
         drivers = [drivers[i] for i in self.np_random.permutation(len(drivers))]
         vehicle_class = self.action_type.vehicle_class
-        if self.config["simulation"] == "fast":  # same classes on bit-identical fast code paths
+        if self.simulation == "fast":  # same classes on bit-identical fast code paths
             drivers = [fast_variant(d) for d in drivers]
             vehicle_class = fast_vehicle_factory(vehicle_class)
         per_controlled = utils.near_split(self.config["vehicles_count"], num_bins=self.config["controlled_vehicles"])
@@ -181,6 +181,18 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 human.randomize_behavior()
                 self.road.vehicles.append(human)
 
+    @property
+    def simulation(self) -> str:
+        """The simulation that runs: ``config["simulation"]``, or ``"fast"`` where the compiled core
+        is unavailable on this machine (Numba missing or a primitive differing; a warning says so)."""
+        mode = self.config["simulation"]
+        if mode == "compiled":
+            ok, reason = compiled_available()
+            if not ok:
+                warn_fallback(reason)
+                return "fast"
+        return mode
+
     def _initial_speed(self) -> float:
         return float(self.np_random.uniform(*self.config["initial_speed_range"]))
 
@@ -191,18 +203,36 @@ class MultiAgentHighwayEnv(HighwayEnv):
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        joint = self._joint_action(action)
-        self.time += 1 / self.config["policy_frequency"]
-        self._simulate(joint)
-        obs = self.observation_type.observe()
-        agent_rewards = self.agent_rewards()
-        terminated = self._is_terminated()
-        truncated = self._is_truncated()
-        info = self._info(obs, joint)
-        info["agent_rewards"] = agent_rewards
-        if self.render_mode == "human":
-            self.render()
-        return obs, float(agent_rewards.sum()), terminated, truncated, info
+        """highway-env's ``AbstractEnv.step`` on the validated joint action (hooks below)."""
+        return super().step(self._joint_action(action))
+
+    def _reset(self) -> None:
+        super()._reset()
+        self._agent_rewards = None
+        if isinstance(self.road, CompiledRoad):
+            self.road.pack()
+
+    def _simulate(self, action: Any = None) -> None:
+        """``AbstractEnv._simulate``: meta-actions at the first frame of a policy step, then the substeps."""
+        if not isinstance(self.road, CompiledRoad):
+            return super()._simulate(action)
+        frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
+        dt = 1 / self.config["simulation_frequency"]
+        rendering = self.viewer is not None and self.enable_auto_render
+
+        def after_frame(frame: int) -> None:
+            if frame < frames - 1:  # the last frame is rendered through env.render() as usual
+                self._automatic_rendering()
+
+        first = (-self.steps) % frames  # frames until the next policy-step boundary
+        if first:
+            self.road.simulate(first, dt, after_frame if rendering else None)
+        if action is not None and not self.config["manual_control"]:
+            self.action_type.act(action)
+            self.road.pull_targets()
+        self.road.simulate(frames - first, dt, after_frame if rendering else None)
+        self.steps += frames
+        self.enable_auto_render = False
 
     def _joint_action(self, action: Any) -> tuple[int, ...]:
         n = self.config["controlled_vehicles"]
@@ -238,6 +268,11 @@ class MultiAgentHighwayEnv(HighwayEnv):
         """``(N,)`` reward r_i of every controlled vehicle; the step reward is their sum."""
         return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
 
+    def _reward(self, action: Any) -> float:
+        """The step reward: the sum of the agents' rewards (kept for ``info["agent_rewards"]``)."""
+        self._agent_rewards = self.agent_rewards()
+        return float(self._agent_rewards.sum())
+
     def _is_terminated(self) -> bool:
         """The episode ends when any controlled vehicle crashes (or leaves the road, if configured)."""
         offroad = self.config["offroad_terminal"] and any(not v.on_road for v in self.controlled_vehicles)
@@ -251,12 +286,15 @@ class MultiAgentHighwayEnv(HighwayEnv):
         return mask
 
     def _info(self, obs: np.ndarray, action: Any = None) -> dict:
-        return {
+        info = {
             "speeds": np.array([v.speed for v in self.controlled_vehicles], dtype=np.float64),
             "crashed": np.array([v.crashed for v in self.controlled_vehicles], dtype=bool),
             "action_mask": self.action_mask(),
             "action": action,
         }
+        if getattr(self, "_agent_rewards", None) is not None:  # after _reward, as in intersection_env
+            info["agent_rewards"], self._agent_rewards = self._agent_rewards, None
+        return info
 
 
 def _require_int(config: dict, name: str, minimum: int) -> None:

@@ -12,6 +12,7 @@ from highway_env.vehicle.controller import MDPVehicle
 
 from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv, fast_sim
 from sb3_mqlc.envs.behaviors import DRIVER_TYPES
+from sb3_mqlc.envs.compiled_sim import CompiledRoad
 from sb3_mqlc.envs.fast_sim import (
     PRIMITIVES,
     FastIDMMixin,
@@ -33,6 +34,9 @@ def snapshot(env: MultiAgentHighwayEnv) -> dict:
         "lane": np.array([v.lane_index[2] for v in vehicles]),
         "target_lane": np.array([v.target_lane_index[2] for v in vehicles]),
         "crashed": np.array([v.crashed for v in vehicles]),
+        "timer": np.array([getattr(v, "timer", 0.0) for v in vehicles], dtype=np.float64),
+        "target_speed": np.array([v.target_speed for v in vehicles], dtype=np.float64),
+        "impact": np.array([[0.0, 0.0, 0.0] if v.impact is None else [1.0, *v.impact] for v in vehicles]),
     }
 
 
@@ -47,27 +51,34 @@ def fixed_actions(seed: int, n: int, steps: int) -> np.ndarray:
     return np.where(rng.random((steps, n)) < 0.85, 1, rng.integers(0, 5, (steps, n)))
 
 
+MODES = ("fast", "compiled")
+"""The simulations compared with ``"reference"`` (highway-env's own code) step by step."""
+
+
 def run_pair(scenario: str, seed: int, config: dict) -> int:
-    """Step reference and fast envs with the same actions; assert equality at every policy step."""
-    envs = [MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode}) for mode in ("reference", "fast")]
-    ref, fast = envs
-    assert isinstance(fast.road, FastRoad) and type(ref.road) is Road
+    """Step reference, fast and compiled envs with the same actions; assert equality at every policy step."""
+    ref = MultiAgentHighwayEnv(scenario, config={**config, "simulation": "reference"})
+    others = {mode: MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode}) for mode in MODES}
+    assert type(ref.road) is Road and isinstance(others["fast"].road, FastRoad)
     obs_ref, _ = ref.reset(seed=seed)
-    obs_fast, _ = fast.reset(seed=seed)
-    assert np.array_equal(obs_ref, obs_fast)
-    assert_same(snapshot(ref), snapshot(fast), "reset")
+    assert isinstance(others["compiled"].road, CompiledRoad)
+    for mode, env in others.items():
+        obs, _ = env.reset(seed=seed)
+        assert np.array_equal(obs_ref, obs), mode
+        assert_same(snapshot(ref), snapshot(env), f"{mode} reset")
     n = ref.config["controlled_vehicles"]
     steps = int(ref.config["duration"] * ref.config["policy_frequency"])
     for t, action in enumerate(fixed_actions(seed, n, steps)):
         o_r, r_r, term_r, trunc_r, info_r = ref.step(action)
-        o_f, r_f, term_f, trunc_f, info_f = fast.step(action)
-        where = f"{scenario} seed {seed} step {t + 1}"
-        assert_same(snapshot(ref), snapshot(fast), where)
-        assert np.array_equal(o_r, o_f), f"observation differs at {where}"
-        assert r_r == r_f and np.array_equal(info_r["agent_rewards"], info_f["agent_rewards"]), where
-        assert (term_r, trunc_r) == (term_f, trunc_f), where
-        for key in ("crashed", "speeds", "action_mask"):
-            assert np.array_equal(info_r[key], info_f[key]), f"info[{key!r}] differs at {where}"
+        for mode, env in others.items():
+            o_f, r_f, term_f, trunc_f, info_f = env.step(action)
+            where = f"{mode}: {scenario} seed {seed} step {t + 1}"
+            assert_same(snapshot(ref), snapshot(env), where)
+            assert np.array_equal(o_r, o_f), f"observation differs at {where}"
+            assert r_r == r_f and np.array_equal(info_r["agent_rewards"], info_f["agent_rewards"]), where
+            assert (term_r, trunc_r) == (term_f, trunc_f), where
+            for key in ("crashed", "speeds", "action_mask"):
+                assert np.array_equal(info_r[key], info_f[key]), f"info[{key!r}] differs at {where}"
         if term_r or trunc_r:
             return t + 1
     return steps

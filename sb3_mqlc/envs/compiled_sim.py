@@ -1,0 +1,713 @@
+"""A compiled (Numba) simulation core for straight multi-lane highways, bit-identical to highway-env.
+
+The state of every vehicle lives in arrays (structure of arrays, :class:`CompiledRoad`), and one
+policy step runs all its substeps as a few compiled phases over all vehicles:
+
+1. ``np.power`` of every IDM free-road term (``max(v, 0) / |v_target|`` of each ego, raised to the
+   ``DELTA`` of each deciding driver, all pairs of one env);
+2. compiled :func:`_decide`: MOBIL lane changes and the abort rule (sequential, in road order, as
+   ``Road.act``), IDM / speed-controller accelerations, ``clip_actions``, and the first inputs of
+   the steering controller;
+3. the steering controller's ``arcsin`` / ``tan`` / ``arctan`` chain and the kinematic slip angle
+   with NumPy on the arrays of all vehicles;
+4. compiled :func:`_move`: the bicycle-model step, impacts, the closest lane, and a conservative
+   collision filter; the few pairs it cannot rule out go through highway-env's own
+   ``handle_collisions`` on the vehicle objects, in the stock pair order.
+
+Why NumPy between the compiled phases: highway-env calls NumPy's ``tan``, ``arctan``, ``arcsin``
+and ``power``; on CPUs where NumPy dispatches them to its AVX-512 (SVML) loops they differ from
+libm (which Numba calls) in the last bit, while NumPy's array and scalar results agree. Calling
+NumPy on whole arrays gets NumPy's own results on every CPU. ``sin``, ``cos`` and ``sqrt`` are
+compiled (libm, compared with NumPy when the core is first used) and the 2-vector ``np.dot`` of
+IDM's projected speed difference is reproduced with a fused multiply-add where that is what NumPy
+does (:func:`compiled_primitives`). Anything this module cannot reproduce raises a clear error or,
+for a primitive that disagrees, makes :func:`compiled_available` return ``False`` (the env then
+falls back to the pure-Python fast path of :mod:`sb3_mqlc.envs.fast_sim`).
+
+Supported scene: one road segment of :class:`StraightLane` s along +x (``straight_road_network``),
+no road objects, vehicles that are highway-env :class:`MDPVehicle` s or IDM drivers with the stock
+IDM/MOBIL code (our B-GAP drivers, highway-env's ``IDMVehicle``), no planned routes.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any, Callable
+
+import numpy as np
+from highway_env.road.road import Road
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.controller import MDPVehicle
+
+from sb3_mqlc.envs.behaviors import DRIVER_TYPES
+from sb3_mqlc.envs.fast_sim import PRIMITIVES, FastIDMVehicle, FastMDPVehicle, _supported_lane
+
+try:  # Numba is a core dependency; without it the env falls back to the fast path
+    import numba
+    from numba import njit
+    from numba.core import types
+    from numba.extending import intrinsic
+
+    NUMBA_IMPORT_ERROR: str | None = None
+except ImportError as exc:  # pragma: no cover - exercised only where Numba is missing
+    numba = None
+    NUMBA_IMPORT_ERROR = str(exc)
+
+# --- state layout ------------------------------------------------------------------------------
+# float state F[n, :]
+X, Y, H, V, VT, TIMER, STEER, ACC, IMPX, IMPY, BASE, U1, HL = range(13)
+N_FLOAT = 13
+# int state I[n, :]
+LANE, TLANE, CRASHED, HASIMP, KIND = range(5)
+N_INT = 5
+KIND_MDP, KIND_IDM = 0, 1
+# parameters Q[n, :]
+(
+    LENGTH,
+    WIDTH,
+    DIAG,
+    MAXV,
+    MINV,
+    MAXSTEER,
+    KPA,
+    KPH,
+    KPL,
+    ACCMAX,
+    CAMAX,
+    CAMIN,
+    D0,
+    TAU,
+    DELTA,
+    POLITE,
+    GAIN,
+    BRAKE,
+    DELAY,
+    LANECHANGE,
+) = range(20)
+N_PARAM = 20
+# lanes G[l, :]
+SX, SY, LLEN, LWIDTH, FORBID, SPEEDLIM, LHEAD, VLEN = range(8)
+N_LANE = 8
+
+_IDM_CLASSES = (IDMVehicle, FastIDMVehicle, *DRIVER_TYPES.values())
+_MDP_CLASSES = (MDPVehicle, FastMDPVehicle)
+
+_SAT_MARGIN = 1e-6
+"""[m] A pair is ruled out only when separated by more than this (rounding is ~1e-11 m here)."""
+
+
+# --- compiled kernels ----------------------------------------------------------------------------
+if numba is not None:
+
+    @intrinsic
+    def _fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
+        """``a * b + c`` with one rounding (LLVM's ``llvm.fma.f64``)."""
+        sig = types.float64(types.float64, types.float64, types.float64)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.fma(*args)
+
+        return sig, codegen
+
+    jit = njit(cache=True, nogil=True)
+
+    @jit
+    def _dot_fma(a0: float, a1: float, b0: float, b1: float) -> float:
+        return _fma(a1, b1, a0 * b0)
+
+    @jit
+    def _dot_plain(a0: float, a1: float, b0: float, b1: float) -> float:
+        return a0 * b0 + a1 * b1
+
+    @jit
+    def _libm(x: np.ndarray) -> np.ndarray:
+        out = np.empty((3, x.shape[0]))
+        for i in range(x.shape[0]):
+            out[0, i] = math.sin(x[i])
+            out[1, i] = math.cos(x[i])
+            out[2, i] = math.sqrt(abs(x[i]))
+        return out
+
+    @jit
+    def _not_zero(x: float) -> float:
+        if abs(x) > 1e-2:
+            return x
+        elif x >= 0:
+            return 1e-2
+        return -1e-2
+
+    @jit
+    def _clip(x: float, low: float, high: float) -> float:
+        x = low if low > x else x
+        return high if high < x else x
+
+    @jit
+    def _bases(F: np.ndarray, I: np.ndarray, G: np.ndarray) -> None:  # noqa: E741
+        """IDM's ``max(v, 0) / |not_zero(v_target)|`` of every vehicle as an ego."""
+        for n in range(F.shape[0]):
+            target = F[n, VT]
+            limit = G[I[n, LANE], SPEEDLIM]
+            if not np.isnan(limit):
+                target = _clip(target, 0.0, limit)
+            speed = F[n, V]
+            speed = 0.0 if 0.0 > speed else speed
+            F[n, BASE] = speed / abs(_not_zero(target))
+
+    @jit
+    def _gap(F: np.ndarray, Q: np.ndarray, j: int, e: int, f: int, fma_dot: bool) -> float:
+        """``IDMVehicle.desired_gap(ego=e, front=f)`` with the parameters of driver ``j``."""
+        ab = -Q[j, CAMAX] * Q[j, CAMIN]
+        speed = F[e, V]
+        c, s = math.cos(F[e, H]), math.sin(F[e, H])
+        front_speed = F[f, V]
+        cf, sf = math.cos(F[f, H]), math.sin(F[f, H])
+        dvx = speed * c - front_speed * cf
+        dvy = speed * s - front_speed * sf
+        dv = _dot_fma(dvx, dvy, c, s) if fma_dot else _dot_plain(dvx, dvy, c, s)
+        return Q[j, D0] + speed * Q[j, TAU] + speed * dv / (2 * math.sqrt(ab))
+
+    @jit
+    def _idm(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        Q: np.ndarray,
+        G: np.ndarray,
+        P: np.ndarray,
+        p0: int,
+        a: int,
+        m: int,
+        j: int,
+        e: int,
+        f: int,
+        fma_dot: bool,
+    ) -> float:
+        """``IDMVehicle.acceleration(ego=e, front=f)`` of driver ``j`` (``e < 0``: no ego, ``f < 0``: no front)."""
+        if e < 0:
+            return 0.0
+        acceleration = Q[j, CAMAX] * (1 - P[p0 + (e - a) * m + (j - a)])
+        if f >= 0:
+            sx = G[I[e, LANE], SX]
+            d = _not_zero((F[f, X] - sx) - (F[e, X] - sx))
+            r = _gap(F, Q, j, e, f, fma_dot) / d
+            acceleration -= Q[j, CAMAX] * (r * r)
+        return acceleration
+
+    @jit
+    def _neighbours(F: np.ndarray, G: np.ndarray, a: int, b: int, j: int, lane: int) -> tuple[int, int]:
+        """``Road.neighbour_vehicles(j, lane)``: (front, rear) indices, ``-1`` for none."""
+        sx, sy = G[lane, SX], G[lane, SY]
+        band = G[lane, LWIDTH] / 2 + 1
+        low, high = -G[lane, VLEN], G[lane, LLEN] + G[lane, VLEN]
+        s = F[j, X] - sx
+        front = rear = -1
+        s_front = s_rear = 0.0
+        for v in range(a, b):
+            if v == j:
+                continue
+            if not abs(F[v, Y] - sy) <= band:
+                continue
+            s_v = F[v, X] - sx
+            if not (low <= s_v < high):
+                continue
+            if s <= s_v and (front < 0 or s_v <= s_front):
+                front, s_front = v, s_v
+            if s_v < s and (rear < 0 or s_v > s_rear):
+                rear, s_rear = v, s_v
+        return front, rear
+
+    @jit
+    def _reachable(F: np.ndarray, G: np.ndarray, j: int, lane: int) -> bool:
+        if G[lane, FORBID] != 0:
+            return False
+        s = F[j, X] - G[lane, SX]
+        return abs(F[j, Y] - G[lane, SY]) <= 2 * G[lane, LWIDTH] and 0 <= s < G[lane, LLEN] + G[lane, VLEN]
+
+    @jit
+    def _mobil(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        Q: np.ndarray,
+        G: np.ndarray,
+        P: np.ndarray,
+        p0: int,
+        a: int,
+        b: int,
+        j: int,
+        lane: int,
+        fma_dot: bool,
+    ) -> bool:
+        """``IDMVehicle.mobil(lane)`` of driver ``j`` (no planned route)."""
+        m = b - a
+        new_preceding, new_following = _neighbours(F, G, a, b, j, lane)
+        new_following_a = _idm(F, I, Q, G, P, p0, a, m, j, new_following, new_preceding, fma_dot)
+        new_following_pred_a = _idm(F, I, Q, G, P, p0, a, m, j, new_following, j, fma_dot)
+        if new_following_pred_a < -Q[j, BRAKE]:
+            return False
+        old_preceding, old_following = _neighbours(F, G, a, b, j, I[j, LANE])
+        self_pred_a = _idm(F, I, Q, G, P, p0, a, m, j, j, new_preceding, fma_dot)
+        self_a = _idm(F, I, Q, G, P, p0, a, m, j, j, old_preceding, fma_dot)
+        old_following_a = _idm(F, I, Q, G, P, p0, a, m, j, old_following, j, fma_dot)
+        old_following_pred_a = _idm(F, I, Q, G, P, p0, a, m, j, old_following, old_preceding, fma_dot)
+        jerk = self_pred_a - self_a + Q[j, POLITE] * (
+            new_following_pred_a - new_following_a + old_following_pred_a - old_following_a
+        )
+        return not jerk < Q[j, GAIN]
+
+    @jit
+    def _change_lane_policy(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        Q: np.ndarray,
+        G: np.ndarray,
+        P: np.ndarray,
+        p0: int,
+        a: int,
+        b: int,
+        j: int,
+        n_lanes: int,
+        fma_dot: bool,
+    ) -> None:
+        """``IDMVehicle.change_lane_policy`` of driver ``j``."""
+        lane, target = I[j, LANE], I[j, TLANE]
+        if lane != target:  # abort if someone else is already changing into the same lane
+            sx = G[lane, SX]
+            for v in range(a, b):
+                if v != j and I[v, LANE] != target and I[v, TLANE] == target:
+                    d = (F[v, X] - sx) - (F[j, X] - sx)
+                    d_star = _gap(F, Q, j, j, v, fma_dot)
+                    if 0 < d < d_star:
+                        I[j, TLANE] = lane
+                        break
+            return
+        if not Q[j, DELAY] < F[j, TIMER]:  # utils.do_every
+            return
+        F[j, TIMER] = 0.0
+        for candidate in (lane - 1, lane + 1):
+            if candidate < 0 or candidate >= n_lanes:
+                continue
+            if not _reachable(F, G, j, candidate):
+                continue
+            if abs(F[j, V]) < 1:
+                continue
+            if _mobil(F, I, Q, G, P, p0, a, b, j, candidate, fma_dot):
+                I[j, TLANE] = candidate
+
+    @jit
+    def _decide(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        Q: np.ndarray,
+        G: np.ndarray,
+        P: np.ndarray,
+        starts: np.ndarray,
+        poff: np.ndarray,
+        fma_dot: bool,
+    ) -> None:
+        """``Road.act`` of all envs: lane decisions, accelerations (after ``clip_actions``), steering inputs."""
+        n_lanes = G.shape[0]
+        for k in range(starts.shape[0] - 1):
+            a, b = starts[k], starts[k + 1]
+            m, p0 = b - a, poff[k]
+            for j in range(a, b):
+                if I[j, KIND] == KIND_IDM and I[j, CRASHED] == 0 and Q[j, LANECHANGE] != 0:
+                    _change_lane_policy(F, I, Q, G, P, p0, a, b, j, n_lanes, fma_dot)
+            for j in range(a, b):
+                speed = F[j, V]
+                nz = _not_zero(speed)
+                target = I[j, TLANE]
+                F[j, U1] = _clip(-Q[j, KPL] * (F[j, Y] - G[target, SY]) / nz, -1.0, 1.0)
+                F[j, HL] = Q[j, LENGTH] / 2 / nz
+                if I[j, CRASHED] != 0:
+                    acceleration = -1.0 * speed  # clip_actions
+                elif I[j, KIND] == KIND_MDP:
+                    acceleration = Q[j, KPA] * (F[j, VT] - speed)
+                else:
+                    front, _ = _neighbours(F, G, a, b, j, I[j, LANE])
+                    acceleration = _idm(F, I, Q, G, P, p0, a, m, j, j, front, fma_dot)
+                    if I[j, LANE] != target:
+                        front, _ = _neighbours(F, G, a, b, j, target)
+                        other = _idm(F, I, Q, G, P, p0, a, m, j, j, front, fma_dot)
+                        acceleration = other if other < acceleration else acceleration
+                    acceleration = _clip(acceleration, -Q[j, ACCMAX], Q[j, ACCMAX])
+                if speed > Q[j, MAXV]:
+                    limit = 1.0 * (Q[j, MAXV] - speed)
+                    acceleration = limit if limit < acceleration else acceleration
+                elif speed < Q[j, MINV]:
+                    limit = 1.0 * (Q[j, MINV] - speed)
+                    acceleration = limit if limit > acceleration else acceleration
+                F[j, ACC] = acceleration
+
+    @jit
+    def _surely_apart(F: np.ndarray, Q: np.ndarray, i: int, j: int, dt: float) -> bool:
+        """Whether highway-env's collision test of ``(i, j)`` surely finds neither intersection nor a future one.
+
+        As ``fast_sim._collision_candidates`` / ``fast_sim._surely_apart``: the stock spherical
+        pre-check bound, then a closed-form separating-axis test of the two rectangles extended
+        by their relative displacement, each with a margin far above rounding.
+        """
+        dx, dy = F[j, X] - F[i, X], F[j, Y] - F[i, Y]
+        reach = F[i, V] * dt
+        reach = 0.0 if 0.0 > reach else reach
+        radius = ((Q[i, DIAG] + Q[j, DIAG]) / 2 + reach) * (1 + 1e-9) + 1e-6
+        if abs(dx) > radius or abs(dy) > radius:
+            return True  # the stock pre-check rejects the pair
+        ca, sa = math.cos(F[i, H]), math.sin(F[i, H])
+        cb, sb = math.cos(F[j, H]), math.sin(F[j, H])
+        la, wa, lb, wb = Q[i, LENGTH] / 2, Q[i, WIDTH] / 2, Q[j, LENGTH] / 2, Q[j, WIDTH] / 2
+        ddx = F[i, V] * ca * dt - F[j, V] * cb * dt
+        ddy = F[i, V] * sa * dt - F[j, V] * sb * dt
+        for axis in range(4):
+            if axis == 0:
+                nx, ny = ca, sa
+            elif axis == 1:
+                nx, ny = -sa, ca
+            elif axis == 2:
+                nx, ny = cb, sb
+            else:
+                nx, ny = -sb, cb
+            center = dx * nx + dy * ny
+            ra = la * abs(ca * nx + sa * ny) + wa * abs(-sa * nx + ca * ny)
+            rb = lb * abs(cb * nx + sb * ny) + wb * abs(-sb * nx + cb * ny)
+            shift = ddx * nx + ddy * ny
+            low_a = -ra + (shift if shift < 0.0 else 0.0)
+            high_a = ra + (shift if shift > 0.0 else 0.0)
+            if center - rb - high_a > _SAT_MARGIN or low_a - (center + rb) > _SAT_MARGIN:
+                return True
+        return False
+
+    @jit
+    def _move(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        Q: np.ndarray,
+        G: np.ndarray,
+        starts: np.ndarray,
+        beta: np.ndarray,
+        dt: float,
+        pairs: np.ndarray,
+    ) -> int:
+        """``Road.step`` of all envs up to the collision test; returns the number of candidate pairs."""
+        n_lanes = G.shape[0]
+        pi, two_pi = math.pi, 2 * math.pi
+        for n in range(F.shape[0]):
+            if I[n, KIND] == KIND_IDM:
+                F[n, TIMER] += dt
+            speed, heading, slip = F[n, V], F[n, H], beta[n]
+            angle = heading + slip
+            vx = speed * math.cos(angle)
+            vy = speed * math.sin(angle)
+            x = F[n, X] + vx * dt
+            y = F[n, Y] + vy * dt
+            if I[n, HASIMP] != 0:
+                x += F[n, IMPX]
+                y += F[n, IMPY]
+                I[n, CRASHED] = 1
+                I[n, HASIMP] = 0
+            heading = heading + speed * math.sin(slip) / (Q[n, LENGTH] / 2) * dt
+            F[n, X], F[n, Y], F[n, H] = x, y, heading
+            F[n, V] = speed + F[n, ACC] * dt
+            best, best_distance = 0, 0.0  # RoadNetwork.get_closest_lane_index (first minimum)
+            for lane in range(n_lanes):
+                s = x - G[lane, SX]
+                beyond = s - G[lane, LLEN]
+                beyond = 0.0 if 0.0 > beyond else beyond
+                before = 0.0 - s
+                before = 0.0 if 0.0 > before else before
+                w = ((heading - G[lane, LHEAD]) + pi) % two_pi - pi
+                distance = abs(y - G[lane, SY]) + beyond + before + 1.0 * abs(w)
+                if lane == 0 or distance < best_distance:
+                    best, best_distance = lane, distance
+            I[n, LANE] = best
+        _bases(F, I, G)
+        count = 0
+        for k in range(starts.shape[0] - 1):
+            for i in range(starts[k], starts[k + 1]):
+                for j in range(i + 1, starts[k + 1]):
+                    if not _surely_apart(F, Q, i, j, dt):
+                        pairs[count, 0], pairs[count, 1] = i, j
+                        count += 1
+        return count
+
+
+# --- primitive checks ----------------------------------------------------------------------------
+_CHECKED: dict[str, str] = {}
+
+
+def _samples() -> np.ndarray:
+    rng = np.random.default_rng(12345)
+    return np.concatenate(
+        [rng.normal(0.0, 1e-3, 500), rng.normal(0.0, 0.05, 1000), rng.uniform(-4.0, 4.0, 1500), [0.0, -0.0, 1.0, 0.5]]
+    )
+
+
+def compiled_primitives() -> dict[str, str]:
+    """How the compiled core reproduces each NumPy primitive on this machine (checked once, on first use).
+
+    ``sin``, ``cos``, ``sqrt``: ``"numba"`` where Numba's libm results equal NumPy's on a few
+    thousand values, else ``"differs"`` (the core is then unavailable). ``dot`` (2-vectors):
+    ``"fma"`` or ``"plain"``, whichever equals ``np.dot``, else ``"differs"``. ``square``:
+    ``fast_sim.PRIMITIVES["square"]`` (``x * x`` equals ``np.power(x, 2)``). ``tan``, ``arctan``,
+    ``arcsin``, ``power``: always ``"numpy"`` (array calls between the compiled phases).
+    """
+    if _CHECKED or numba is None:
+        return dict(_CHECKED)
+    x = _samples()
+    libm = _libm(x)
+    for row, (name, reference) in enumerate((("sin", np.sin(x)), ("cos", np.cos(x)), ("sqrt", np.sqrt(np.abs(x))))):
+        _CHECKED[name] = "numba" if np.array_equal(libm[row], reference) else "differs"
+    rng = np.random.default_rng(7)
+    rows = rng.normal(0.0, 10.0, (1500, 4)) * [1, 1, 1, 0.05]
+    expected = [float(np.dot(r[:2], r[2:])) for r in rows]
+    _CHECKED["dot"] = "differs"
+    for name, fn in (("fma", _dot_fma), ("plain", _dot_plain)):
+        if all(fn(*r) == e for r, e in zip(rows.tolist(), expected)):
+            _CHECKED["dot"] = name
+            break
+    _CHECKED["square"] = "python" if PRIMITIVES.get("square") == "python" else "differs"
+    for name in ("tan", "arctan", "arcsin", "power"):
+        _CHECKED[name] = "numpy"
+    return dict(_CHECKED)
+
+
+def compiled_available() -> tuple[bool, str]:
+    """``(True, "")`` where the compiled core is exact on this machine, else ``(False, reason)``."""
+    if numba is None:
+        return False, f"numba is not importable ({NUMBA_IMPORT_ERROR})"
+    bad = sorted(name for name, how in compiled_primitives().items() if how == "differs")
+    if bad:
+        return False, f"compiled primitives differ from NumPy here: {bad}"
+    return True, ""
+
+
+# --- the road ------------------------------------------------------------------------------------
+class CompiledRoad(Road):
+    """A highway-env :class:`Road` whose vehicles are simulated by the compiled core.
+
+    Same constructor as :class:`Road`. :meth:`pack` copies the vehicles' state into arrays (after
+    placement); :meth:`simulate` runs policy-step substeps on the arrays and writes the state back
+    into the vehicle objects (:meth:`sync`), so ``road.vehicles``, observations, rewards and
+    rendering see the current vehicles. ``act`` / ``step`` (highway-env's per-substep API) run
+    highway-env's own code on the objects and repack.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        ok, reason = compiled_available()
+        if not ok:
+            raise RuntimeError(f"the compiled simulation is unavailable: {reason}")
+        self.lane_list, self.G = _lane_table(self)
+        self.lane_indices = [index for index, _ in self.lane_list]
+        self.fma_dot = compiled_primitives()["dot"] == "fma"
+        self.packed: list[Any] = []
+
+    # arrays <-> objects -----------------------------------------------------------------------
+    def pack(self) -> None:
+        """Copy every vehicle's state and parameters into the arrays (call after placing vehicles)."""
+        if self.objects:
+            raise ValueError(f"the compiled simulation supports no road objects, got {len(self.objects)}")
+        self.packed = list(self.vehicles)
+        self.F, self.I, self.Q = pack_vehicles(self.packed)
+        m = len(self.packed)
+        self.starts = np.array([0, m], dtype=np.int64)
+        self.poff = np.array([0], dtype=np.int64)
+        self.pair_ego = np.repeat(np.arange(m), m)
+        self.pair_driver = np.tile(np.arange(m), m)
+        self.pairs = np.zeros((max(m * (m - 1) // 2, 1), 2), dtype=np.int64)
+        self.controlled = [i for i, v in enumerate(self.packed) if self.I[i, KIND] == KIND_MDP]
+        _bases(self.F, self.I, self.G)
+
+    def pull_targets(self) -> None:
+        """Read the controlled vehicles' target speed and lane back from the objects (after meta-actions)."""
+        F, I = self.F, self.I  # noqa: E741
+        for n in self.controlled:
+            v = self.packed[n]
+            F[n, VT] = v.target_speed
+            I[n, TLANE] = v.target_lane_index[2]
+        _bases(F, I, self.G)
+
+    def sync(self) -> None:
+        """Write the arrays back into the vehicle objects (positions, headings, speeds, lanes, flags)."""
+        sync_vehicles(self.packed, self.F, self.I, self.lane_list)
+
+    # simulation -------------------------------------------------------------------------------
+    def simulate(self, frames: int, dt: float, after_frame: Callable[[int], None] | None = None) -> None:
+        """Run ``frames`` substeps of ``dt`` (``Road.act`` + ``Road.step`` each), then :meth:`sync`.
+
+        :param after_frame: called with the frame index after each substep, with the objects synced
+        """
+        if self.packed != self.vehicles:
+            self.pack()
+        for frame in range(frames):
+            substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_driver, dt,
+                    self.pairs, self.fma_dot, self._collide)  # fmt: skip
+            if self.record_history or after_frame is not None:
+                self.sync()
+                if self.record_history:
+                    for v in self.packed:
+                        v.history.appendleft(v.create_from(v))
+                if after_frame is not None:
+                    after_frame(frame)
+        self.sync()
+
+    def _collide(self, pairs: np.ndarray, dt: float) -> None:
+        """highway-env's ``handle_collisions`` for the pairs the compiled filter kept, in stock order."""
+        collide_pairs(self.packed, self.F, self.I, pairs, dt)
+
+    def act(self) -> None:
+        self.sync()
+        super().act()
+        self.pack()
+
+    def step(self, dt: float) -> None:
+        self.sync()
+        super().step(dt)
+        self.pack()
+
+
+def substep(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    Q: np.ndarray,
+    G: np.ndarray,
+    starts: np.ndarray,
+    poff: np.ndarray,
+    pair_ego: np.ndarray,
+    pair_driver: np.ndarray,
+    dt: float,
+    pairs: np.ndarray,
+    fma_dot: bool,
+    collide: Callable[[np.ndarray, float], None],
+) -> None:
+    """One ``Road.act`` + ``Road.step`` of every vehicle in the arrays (all envs of a batch)."""
+    power = np.power(F[pair_ego, BASE], Q[pair_driver, DELTA])
+    _decide(F, I, Q, G, power, starts, poff, fma_dot)
+    # ControlledVehicle.steering_control, then clip_actions and Vehicle.step's slip angle, in NumPy
+    heading_command = np.clip(np.arcsin(F[:, U1]), -np.pi / 4, np.pi / 4)
+    heading_ref = G[I[:, TLANE], LHEAD] + heading_command
+    heading_rate = Q[:, KPH] * (((heading_ref - F[:, H]) + np.pi) % (2 * np.pi) - np.pi)
+    slip_angle = np.arcsin(np.clip(F[:, HL] * heading_rate, -1, 1))
+    steering = np.arctan(2 * np.tan(slip_angle))
+    limit = Q[:, MAXSTEER]
+    steering = np.clip(np.clip(steering, -limit, limit), -limit, limit)
+    steering[I[:, CRASHED] != 0] = 0.0
+    F[:, STEER] = steering
+    beta = np.arctan(1 / 2 * np.tan(steering))
+    count = _move(F, I, Q, G, starts, beta, dt, pairs)
+    if count:
+        collide(pairs[:count], dt)
+
+
+def collide_pairs(vehicles: list[Any], F: np.ndarray, I: np.ndarray, pairs: np.ndarray, dt: float) -> None:  # noqa: E741
+    """Run highway-env's own ``handle_collisions`` on ``pairs`` (rows ``i < j``, stock order)."""
+    involved = sorted(set(pairs.ravel().tolist()))
+    for n in involved:
+        v = vehicles[n]
+        v.position[0], v.position[1] = F[n, X], F[n, Y]
+        v.heading, v.speed = float(F[n, H]), float(F[n, V])
+        v.crashed = bool(I[n, CRASHED])
+        v.impact = None
+    for i, j in pairs.tolist():
+        vehicles[i].handle_collisions(vehicles[j], dt)
+    for n in involved:
+        v = vehicles[n]
+        I[n, CRASHED] = int(v.crashed)
+        if v.impact is not None:
+            I[n, HASIMP] = 1
+            F[n, IMPX], F[n, IMPY] = float(v.impact[0]), float(v.impact[1])
+
+
+def _lane_table(road: Road) -> tuple[list[tuple[Any, Any]], np.ndarray]:
+    """The lanes of ``road`` in ``get_closest_lane_index`` order and their geometry table ``G``."""
+    graph = road.network.graph
+    segments = [(a, b) for a, to in graph.items() for b in to]
+    if len(segments) != 1:
+        raise ValueError(f"the compiled simulation needs a road of one segment, got segments {segments}")
+    a, b = segments[0]
+    lane_list = [((a, b, i), lane) for i, lane in enumerate(graph[a][b])]
+    for index, lane in lane_list:
+        if not _supported_lane(lane):
+            raise ValueError(f"the compiled simulation needs straight lanes along +x, lane {index} is {lane!r}")
+    G = np.zeros((len(lane_list), N_LANE))
+    for i, (_, lane) in enumerate(lane_list):
+        limit = np.nan if lane.speed_limit is None else float(lane.speed_limit)
+        G[i] = (lane.start[0], lane.start[1], lane.length, lane.width, lane.forbidden, limit, lane.heading,
+                lane.VEHICLE_LENGTH)  # fmt: skip
+    return lane_list, G
+
+
+def pack_vehicles(vehicles: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(F, I, Q)``: float state, int state and parameters of ``vehicles`` (see the column names)."""
+    m = len(vehicles)
+    F, I, Q = np.zeros((m, N_FLOAT)), np.zeros((m, N_INT), dtype=np.int64), np.zeros((m, N_PARAM))  # noqa: E741
+    for n, v in enumerate(vehicles):
+        cls = type(v)
+        if cls in _IDM_CLASSES:
+            kind = KIND_IDM
+        elif cls in _MDP_CLASSES:
+            kind = KIND_MDP
+        else:
+            raise ValueError(
+                f"the compiled simulation supports MDPVehicle and the IDM drivers {[c.__name__ for c in _IDM_CLASSES]}, "
+                f"got vehicle {n} of class {cls.__name__}; use simulation='reference'"
+            )
+        if getattr(v, "route", None):
+            raise ValueError(f"the compiled simulation supports no planned routes, vehicle {n} has {v.route!r}")
+        impact = v.impact
+        F[n, X], F[n, Y] = v.position
+        F[n, H], F[n, V], F[n, VT] = v.heading, v.speed, v.target_speed
+        F[n, TIMER] = getattr(v, "timer", 0.0) if kind == KIND_IDM else 0.0
+        F[n, STEER], F[n, ACC] = v.action["steering"], v.action["acceleration"]
+        if impact is not None:
+            F[n, IMPX], F[n, IMPY] = impact
+        I[n] = (v.lane_index[2], v.target_lane_index[2], v.crashed, impact is not None, kind)
+        idm = kind == KIND_IDM
+        Q[n] = (
+            v.LENGTH,
+            v.WIDTH,
+            v.diagonal,
+            v.MAX_SPEED,
+            v.MIN_SPEED,
+            v.MAX_STEERING_ANGLE,
+            v.KP_A,
+            v.KP_HEADING,
+            v.KP_LATERAL,
+            v.ACC_MAX if idm else 0.0,
+            v.COMFORT_ACC_MAX if idm else 0.0,
+            v.COMFORT_ACC_MIN if idm else 0.0,
+            v.DISTANCE_WANTED if idm else 0.0,
+            v.TIME_WANTED if idm else 0.0,
+            v.DELTA if idm else 1.0,
+            v.POLITENESS if idm else 0.0,
+            v.LANE_CHANGE_MIN_ACC_GAIN if idm else 0.0,
+            v.LANE_CHANGE_MAX_BRAKING_IMPOSED if idm else 0.0,
+            v.LANE_CHANGE_DELAY if idm else 0.0,
+            bool(getattr(v, "enable_lane_change", False)),
+        )
+    return F, I, Q
+
+
+def sync_vehicles(vehicles: list[Any], F: np.ndarray, I: np.ndarray, lane_list: list[tuple[Any, Any]]) -> None:  # noqa: E741
+    """Write the arrays back into the highway-env vehicle objects."""
+    floats, ints = F.tolist(), I.tolist()
+    for v, f, i in zip(vehicles, floats, ints):
+        position = v.position
+        position[0], position[1] = f[X], f[Y]
+        v.heading, v.speed = f[H], f[V]
+        v.lane_index, v.lane = lane_list[i[LANE]]
+        v.target_lane_index = lane_list[i[TLANE]][0]
+        v.crashed = bool(i[CRASHED])
+        v.impact = np.array([f[IMPX], f[IMPY]]) if i[HASIMP] else None
+        v.action = {"steering": f[STEER], "acceleration": f[ACC]}
+        if i[KIND] == KIND_IDM:
+            v.timer = f[TIMER]
+
+
+def warn_fallback(reason: str) -> None:
+    """Say once per reason that ``simulation="compiled"`` runs the fast path instead."""
+    if reason not in _WARNED:
+        _WARNED.add(reason)
+        warnings.warn(f"simulation='compiled' falls back to 'fast': {reason}", RuntimeWarning, stacklevel=3)
+
+
+_WARNED: set[str] = set()
