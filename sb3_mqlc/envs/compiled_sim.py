@@ -339,6 +339,16 @@ if numba is not None:
                 F[j, ACC] = acceleration
 
     @jit
+    def _steer_heading(F: np.ndarray, I: np.ndarray, Q: np.ndarray, G: np.ndarray, arcsin_u1: np.ndarray) -> None:  # noqa: E741
+        """``steering_control`` from ``arcsin(lateral speed command / v)`` to the slip-angle input (into ``U1``)."""
+        pi, two_pi, quarter = math.pi, 2 * math.pi, np.pi / 4
+        for j in range(F.shape[0]):
+            heading_command = _clip(arcsin_u1[j], -quarter, quarter)
+            heading_ref = G[I[j, TLANE], LHEAD] + heading_command
+            heading_rate = Q[j, KPH] * (((heading_ref - F[j, H]) + pi) % two_pi - pi)
+            F[j, U1] = _clip(F[j, HL] * heading_rate, -1.0, 1.0)
+
+    @jit
     def _surely_apart(F: np.ndarray, Q: np.ndarray, i: int, j: int, dt: float) -> bool:
         """Whether highway-env's collision test of ``(i, j)`` surely finds neither intersection nor a future one.
 
@@ -430,6 +440,134 @@ if numba is not None:
         return count
 
 
+    @jit
+    def _observe(
+        F: np.ndarray,
+        Q: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        G: np.ndarray,
+        starts: np.ndarray,
+        egos: np.ndarray,
+        perception: float,
+        see_behind: bool,
+        ranges: np.ndarray,
+        out: np.ndarray,
+    ) -> None:
+        """``MultiAgentKinematicsObservation.observe`` of every env: ``out[k, i]`` is ego ``egos[k, i]``'s ``(V, 5)``."""
+        count = out.shape[2] - 1
+        for k in range(egos.shape[0]):
+            a, b = starts[k], starts[k + 1]
+            m = b - a
+            keys = np.empty(m)
+            rows = np.empty(m, dtype=np.int64)
+            for i in range(egos.shape[1]):
+                e = egos[k, i]
+                sx = G[I[e, LANE], SX]
+                ex, ey = F[e, X], F[e, Y]
+                long_e = ex - sx
+                found = 0
+                for v in range(a, b):  # neighbour_rows: near, not the ego, not far behind
+                    dx, dy = F[v, X] - ex, F[v, Y] - ey
+                    if v == e or not math.sqrt(dx * dx + dy * dy) < perception:
+                        continue
+                    longitudinal = (F[v, X] - sx) - long_e
+                    if not see_behind and not -2 * Q[e, LENGTH] < longitudinal:
+                        continue
+                    keys[found], rows[found] = abs(longitudinal), v
+                    found += 1
+                order = np.argsort(keys[:found], kind="mergesort")  # stable, as np.argsort(kind="stable")
+                taken = min(found, count)
+                obs = out[k, i]
+                obs[:] = 0.0
+                ce, se = math.cos(F[e, H]), math.sin(F[e, H])
+                evx, evy = F[e, V] * ce, F[e, V] * se
+                obs[0, 0], obs[0, 1], obs[0, 2], obs[0, 3], obs[0, 4] = 1.0, ex, ey, evx, evy
+                for r in range(taken):
+                    v = rows[order[r]]
+                    vx, vy = F[v, V] * math.cos(F[v, H]), F[v, V] * math.sin(F[v, H])
+                    obs[r + 1, 0] = 1.0
+                    obs[r + 1, 1], obs[r + 1, 2] = F[v, X] - ex, F[v, Y] - ey
+                    obs[r + 1, 3], obs[r + 1, 4] = vx - evx, vy - evy
+                for r in range(taken + 1):
+                    for c in range(4):
+                        low, high = ranges[c, 0], ranges[c, 1]
+                        obs[r, c + 1] = _clip(-1.0 + (obs[r, c + 1] - low) * 2.0 / (high - low), -1.0, 1.0)
+
+    @jit
+    def _on_road(F: np.ndarray, I: np.ndarray, G: np.ndarray, n: int) -> bool:  # noqa: E741
+        """``vehicle.on_road``: ``lane.on_lane(position)`` of its current lane (margin 0)."""
+        lane = I[n, LANE]
+        s = F[n, X] - G[lane, SX]
+        return abs(F[n, Y] - G[lane, SY]) <= G[lane, LWIDTH] / 2 and -G[lane, VLEN] <= s < G[lane, LLEN] + G[lane, VLEN]
+
+    @jit
+    def _rewards(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        G: np.ndarray,
+        egos: np.ndarray,
+        weights: np.ndarray,
+        speed_range: np.ndarray,
+        normalize: bool,
+        offroad_terminal: bool,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+    ) -> None:
+        """``MultiAgentHighwayEnv.vehicle_reward`` of every ego and ``_is_terminated`` of every env.
+
+        :param weights: ``collision_reward, right_lane_reward, high_speed_reward, on_road_reward``
+        """
+        n_lanes = G.shape[0]
+        lanes = n_lanes - 1 if n_lanes - 1 > 1 else 1
+        for k in range(egos.shape[0]):
+            done = False
+            for i in range(egos.shape[1]):
+                e = egos[k, i]
+                forward_speed = F[e, V] * math.cos(F[e, H])
+                scaled = 0 + (forward_speed - speed_range[0]) * 1 / (speed_range[1] - speed_range[0])
+                on_road = 1.0 if _on_road(F, I, G, e) else 0.0
+                reward = 0.0 + weights[0] * (1.0 if I[e, CRASHED] != 0 else 0.0)
+                reward = reward + weights[1] * (I[e, TLANE] / lanes)
+                reward = reward + weights[2] * _clip(scaled, 0.0, 1.0)
+                reward = reward + weights[3] * on_road
+                if normalize:
+                    best = weights[2] + weights[1]
+                    reward = 0 + (reward - weights[0]) * 1 / (best - weights[0])
+                rewards[k, i] = reward * on_road
+                done = done or I[e, CRASHED] != 0 or (offroad_terminal and on_road == 0.0)
+            terminated[k] = done
+
+    @jit
+    def _masks(
+        F: np.ndarray,
+        I: np.ndarray,  # noqa: E741
+        G: np.ndarray,
+        egos: np.ndarray,
+        speed_index: np.ndarray,
+        n_speeds: int,
+        lateral: bool,
+        longitudinal: bool,
+        out: np.ndarray,
+    ) -> None:
+        """``DiscreteMetaAction.get_available_actions`` of every ego as ``(K, N, 5)`` booleans."""
+        n_lanes = G.shape[0]
+        for k in range(egos.shape[0]):
+            for i in range(egos.shape[1]):
+                e = egos[k, i]
+                mask = out[k, i]
+                mask[:] = False
+                mask[1] = True
+                lane = I[e, LANE]
+                if lateral and lane > 0 and _reachable(F, G, e, lane - 1):
+                    mask[0] = True
+                if lateral and lane < n_lanes - 1 and _reachable(F, G, e, lane + 1):
+                    mask[2] = True
+                if longitudinal and speed_index[k, i] < n_speeds - 1:
+                    mask[3] = True
+                if longitudinal and speed_index[k, i] > 0:
+                    mask[4] = True
+
+
 # --- primitive checks ----------------------------------------------------------------------------
 _CHECKED: dict[str, str] = {}
 
@@ -491,6 +629,9 @@ class CompiledRoad(Road):
     highway-env's own code on the objects and repack.
     """
 
+    compiled = True
+    """Marks the road for :class:`~sb3_mqlc.envs.observation.MultiAgentKinematicsObservation` (no import cycle)."""
+
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         ok, reason = compiled_available()
@@ -502,8 +643,11 @@ class CompiledRoad(Road):
         self.packed: list[Any] = []
 
     # arrays <-> objects -----------------------------------------------------------------------
-    def pack(self) -> None:
-        """Copy every vehicle's state and parameters into the arrays (call after placing vehicles)."""
+    def pack(self, controlled: list[Any] | None = None) -> None:
+        """Copy every vehicle's state and parameters into the arrays (call after placing vehicles).
+
+        :param controlled: the agents' vehicles, in agent order (default: the ``MDPVehicle`` s in road order)
+        """
         if self.objects:
             raise ValueError(f"the compiled simulation supports no road objects, got {len(self.objects)}")
         self.packed = list(self.vehicles)
@@ -512,19 +656,79 @@ class CompiledRoad(Road):
         self.starts = np.array([0, m], dtype=np.int64)
         self.poff = np.array([0], dtype=np.int64)
         self.pair_ego = np.repeat(np.arange(m), m)
-        self.pair_driver = np.tile(np.arange(m), m)
+        self.pair_delta = self.Q[np.tile(np.arange(m), m), DELTA]
+        self.steer_limit = self.Q[:, MAXSTEER].copy()
         self.pairs = np.zeros((max(m * (m - 1) // 2, 1), 2), dtype=np.int64)
-        self.controlled = [i for i, v in enumerate(self.packed) if self.I[i, KIND] == KIND_MDP]
+        if controlled is None:
+            controlled = [v for n, v in enumerate(self.packed) if self.I[n, KIND] == KIND_MDP]
+        self.controlled = list(controlled)
+        rows = {id(v): n for n, v in enumerate(self.packed)}
+        self.egos = np.array([[rows[id(v)] for v in self.controlled]], dtype=np.int64).reshape(1, -1)
         _bases(self.F, self.I, self.G)
 
     def pull_targets(self) -> None:
         """Read the controlled vehicles' target speed and lane back from the objects (after meta-actions)."""
         F, I = self.F, self.I  # noqa: E741
-        for n in self.controlled:
-            v = self.packed[n]
+        for n, v in zip(self.egos[0].tolist(), self.controlled):
             F[n, VT] = v.target_speed
             I[n, TLANE] = v.target_lane_index[2]
         _bases(F, I, self.G)
+
+    def meta_actions(self, names: list[str]) -> None:
+        """``MDPVehicle.act(name)`` of every controlled vehicle (``"FASTER"``, ``"LANE_LEFT"``, ...), on the arrays.
+
+        The steering and acceleration that highway-env also computes here are overwritten by the
+        substep's ``Road.act``, so only the targets change.
+        """
+        F, I, G = self.F, self.I, self.G  # noqa: E741
+        n_lanes = G.shape[0]
+        for n, v, name in zip(self.egos[0].tolist(), self.controlled, names):
+            if name in ("FASTER", "SLOWER"):
+                speeds = v.target_speeds
+                index = int(v.speed_to_index(F[n, V])) + (1 if name == "FASTER" else -1)
+                v.speed_index = int(np.clip(index, 0, speeds.size - 1))
+                v.target_speed = v.index_to_speed(v.speed_index)
+                F[n, VT] = v.target_speed
+            elif name in ("LANE_LEFT", "LANE_RIGHT"):
+                lane = min(max(I[n, TLANE] + (1 if name == "LANE_RIGHT" else -1), 0), n_lanes - 1)
+                if _reachable(F, G, n, lane):
+                    I[n, TLANE] = lane
+            elif name != "IDLE":
+                raise ValueError(f"unknown meta-action {name!r}; expected one of DiscreteMetaAction.ACTIONS_ALL")
+        _bases(F, I, G)
+
+    # observation, rewards, masks ------------------------------------------------------------------
+    def observe(self, layout: Any, perception_distance: float, see_behind: bool) -> np.ndarray:
+        """``(K, N, V, 5)`` float32 kinematic observation of every agent (``MultiAgentKinematicsObservation``)."""
+        ranges = layout.ranges()
+        table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)
+        out = np.empty((*self.egos.shape, layout.vehicles_count, 5))
+        _observe(self.F, self.Q, self.I, self.G, self.starts, self.egos, float(perception_distance), bool(see_behind),
+                 table, out)  # fmt: skip
+        return out.astype(np.float32)
+
+    def rewards(self, config: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, N)`` agent rewards (``vehicle_reward``) and ``(K,)`` terminations (``_is_terminated``)."""
+        names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
+        weights = np.array([float(config.get(name, 0)) for name in names])
+        if config["normalize_reward"]:
+            weights[0] = float(config["collision_reward"])
+        speed_range = np.array(config["reward_speed_range"], dtype=np.float64)
+        rewards = np.empty(self.egos.shape)
+        terminated = np.empty(self.egos.shape[0], dtype=np.bool_)
+        _rewards(self.F, self.I, self.G, self.egos, weights, speed_range, bool(config["normalize_reward"]),
+                 bool(config["offroad_terminal"]), rewards, terminated)  # fmt: skip
+        return rewards, terminated
+
+    def masks(self, lateral: bool = True, longitudinal: bool = True) -> np.ndarray:
+        """``(K, N, 5)`` bool: the meta-actions available to every agent (``get_available_actions``)."""
+        speed_index = np.array([[v.speed_index for v in self.controlled]], dtype=np.int64)
+        sizes = {v.target_speeds.size for v in self.controlled}
+        if len(sizes) != 1:
+            raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
+        out = np.empty((*self.egos.shape, 5), dtype=np.bool_)
+        _masks(self.F, self.I, self.G, self.egos, speed_index, sizes.pop(), lateral, longitudinal, out)
+        return out
 
     def sync(self) -> None:
         """Write the arrays back into the vehicle objects (positions, headings, speeds, lanes, flags)."""
@@ -539,8 +743,8 @@ class CompiledRoad(Road):
         if self.packed != self.vehicles:
             self.pack()
         for frame in range(frames):
-            substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_driver, dt,
-                    self.pairs, self.fma_dot, self._collide)  # fmt: skip
+            substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_delta,
+                    self.steer_limit, dt, self.pairs, self.fma_dot, self._collide)  # fmt: skip
             if self.record_history or after_frame is not None:
                 self.sync()
                 if self.record_history:
@@ -573,26 +777,35 @@ def substep(
     starts: np.ndarray,
     poff: np.ndarray,
     pair_ego: np.ndarray,
-    pair_driver: np.ndarray,
+    pair_delta: np.ndarray,
+    steer_limit: np.ndarray,
     dt: float,
     pairs: np.ndarray,
     fma_dot: bool,
     collide: Callable[[np.ndarray, float], None],
 ) -> None:
-    """One ``Road.act`` + ``Road.step`` of every vehicle in the arrays (all envs of a batch)."""
-    power = np.power(F[pair_ego, BASE], Q[pair_driver, DELTA])
+    """One ``Road.act`` + ``Road.step`` of every vehicle in the arrays (all envs of a batch).
+
+    :param pair_ego: for each (ego, driver) pair of one env, the ego's row (``pair_delta``: the driver's ``DELTA``)
+    :param steer_limit: every vehicle's ``MAX_STEERING_ANGLE``
+    :param pairs: scratch space for the collision candidates
+    :param collide: runs highway-env's collision test on the candidate pairs
+    """
+    power = np.power(F[pair_ego, BASE], pair_delta)  # IDM's free-road term of every (ego, driver) pair
     _decide(F, I, Q, G, power, starts, poff, fma_dot)
-    # ControlledVehicle.steering_control, then clip_actions and Vehicle.step's slip angle, in NumPy
-    heading_command = np.clip(np.arcsin(F[:, U1]), -np.pi / 4, np.pi / 4)
-    heading_ref = G[I[:, TLANE], LHEAD] + heading_command
-    heading_rate = Q[:, KPH] * (((heading_ref - F[:, H]) + np.pi) % (2 * np.pi) - np.pi)
-    slip_angle = np.arcsin(np.clip(F[:, HL] * heading_rate, -1, 1))
-    steering = np.arctan(2 * np.tan(slip_angle))
-    limit = Q[:, MAXSTEER]
-    steering = np.clip(np.clip(steering, -limit, limit), -limit, limit)
-    steering[I[:, CRASHED] != 0] = 0.0
+    # ControlledVehicle.steering_control: its NumPy calls on all vehicles, compiled in between
+    _steer_heading(F, I, Q, G, np.arcsin(F[:, U1]))
+    steering = np.arcsin(F[:, U1])
+    np.tan(steering, out=steering)
+    np.multiply(2, steering, out=steering)
+    np.arctan(steering, out=steering)
+    np.maximum(steering, -steer_limit, out=steering)  # np.clip; the bounds are non-zero, so ties are equal
+    np.minimum(steering, steer_limit, out=steering)
+    np.copyto(steering, 0.0, where=I[:, CRASHED] != 0)  # Vehicle.clip_actions
     F[:, STEER] = steering
-    beta = np.arctan(1 / 2 * np.tan(steering))
+    beta = np.tan(steering)  # Vehicle.step's slip angle
+    np.multiply(1 / 2, beta, out=beta)
+    np.arctan(beta, out=beta)
     count = _move(F, I, Q, G, starts, beta, dt, pairs)
     if count:
         collide(pairs[:count], dt)

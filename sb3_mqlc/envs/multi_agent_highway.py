@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 from highway_env import utils
+from highway_env.envs.common.action import DiscreteMetaAction, MultiAgentAction
 from highway_env.envs.highway_env import HighwayEnv
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.controller import ControlledVehicle
@@ -210,7 +211,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         super()._reset()
         self._agent_rewards = None
         if isinstance(self.road, CompiledRoad):
-            self.road.pack()
+            self.road.pack(self.controlled_vehicles)
 
     def _simulate(self, action: Any = None) -> None:
         """``AbstractEnv._simulate``: meta-actions at the first frame of a policy step, then the substeps."""
@@ -228,8 +229,12 @@ class MultiAgentHighwayEnv(HighwayEnv):
         if first:
             self.road.simulate(first, dt, after_frame if rendering else None)
         if action is not None and not self.config["manual_control"]:
-            self.action_type.act(action)
-            self.road.pull_targets()
+            agents = getattr(self.action_type, "agents_action_types", [])
+            if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
+                self.road.meta_actions([agent.actions[int(a)] for agent, a in zip(agents, action)])
+            else:
+                self.action_type.act(action)
+                self.road.pull_targets()
         self.road.simulate(frames - first, dt, after_frame if rendering else None)
         self.steps += frames
         self.enable_auto_render = False
@@ -266,6 +271,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def agent_rewards(self) -> np.ndarray:
         """``(N,)`` reward r_i of every controlled vehicle; the step reward is their sum."""
+        if isinstance(self.road, CompiledRoad):
+            return self.road.rewards(self.config)[0][0]
         return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
 
     def _reward(self, action: Any) -> float:
@@ -280,6 +287,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""
+        agents = self.action_type.agents_action_types
+        if isinstance(self.road, CompiledRoad) and all(type(a) is DiscreteMetaAction for a in agents):
+            return self.road.masks(agents[0].lateral, agents[0].longitudinal)[0]
         mask = np.zeros((len(self.controlled_vehicles), N_ACTIONS), dtype=bool)
         for i, agent_action in enumerate(self.action_type.agents_action_types):
             mask[i, agent_action.get_available_actions()] = True

@@ -73,6 +73,9 @@ class MultiAgentKinematicsObservation(ObservationType):
         return spaces.Box(low=-1.0, high=1.0, shape=shape, dtype=np.float32)
 
     def observe(self) -> np.ndarray:
+        road = self.env.road
+        if getattr(road, "compiled", False):  # the same numbers from the arrays of the compiled core
+            return road.observe(self.layout, self.env.PERCEPTION_DISTANCE, self.see_behind)[0]
         vehicles = self.env.road.vehicles
         positions, velocities = vehicle_states(vehicles)
         index = {id(v): i for i, v in enumerate(vehicles)}

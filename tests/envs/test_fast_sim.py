@@ -59,9 +59,10 @@ def run_pair(scenario: str, seed: int, config: dict) -> int:
     """Step reference, fast and compiled envs with the same actions; assert equality at every policy step."""
     ref = MultiAgentHighwayEnv(scenario, config={**config, "simulation": "reference"})
     others = {mode: MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode}) for mode in MODES}
-    assert type(ref.road) is Road and isinstance(others["fast"].road, FastRoad)
     obs_ref, _ = ref.reset(seed=seed)
-    assert isinstance(others["compiled"].road, CompiledRoad)
+    assert type(ref.road) is Road
+    for mode, road_class in (("fast", FastRoad), ("compiled", CompiledRoad)):
+        assert mode not in others or isinstance(others[mode].road, road_class)
     for mode, env in others.items():
         obs, _ = env.reset(seed=seed)
         assert np.array_equal(obs_ref, obs), mode
