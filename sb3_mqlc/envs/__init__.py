@@ -38,14 +38,22 @@ def make_joint_vec_env(
     n_envs: int = 1,
     seed: int | None = 0,
     config: dict | None = None,
-    vec_env_cls: type | None = None,
+    vec_env_cls: type | str | None = None,
 ):
     """A Monitor-wrapped VecEnv of ``n_envs`` joint MultiAgentHighway envs, env k seeded ``seed + k``.
 
-    :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``
+    :param vec_env_cls: ``DummyVecEnv`` (default), ``SubprocVecEnv``, or ``"batched"`` /
+        :class:`~sb3_mqlc.envs.batched.BatchedHighwayVecEnv` (all envs in one compiled core)
     """
     from stable_baselines3.common.env_util import make_vec_env
 
+    from sb3_mqlc.envs.batched import BatchedHighwayVecEnv
+
+    if vec_env_cls == "batched" or vec_env_cls is BatchedHighwayVecEnv:
+        venv = BatchedHighwayVecEnv(scenario, n_envs, config=config, seed=seed)
+        return venv
+    if isinstance(vec_env_cls, str):
+        raise ValueError(f"vec_env_cls must be a VecEnv class or 'batched', got {vec_env_cls!r}")
     register_envs()
     return make_vec_env(
         f"sb3_mqlc:{ENV_ID}",

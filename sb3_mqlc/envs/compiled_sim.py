@@ -675,27 +675,9 @@ class CompiledRoad(Road):
         _bases(F, I, self.G)
 
     def meta_actions(self, names: list[str]) -> None:
-        """``MDPVehicle.act(name)`` of every controlled vehicle (``"FASTER"``, ``"LANE_LEFT"``, ...), on the arrays.
-
-        The steering and acceleration that highway-env also computes here are overwritten by the
-        substep's ``Road.act``, so only the targets change.
-        """
-        F, I, G = self.F, self.I, self.G  # noqa: E741
-        n_lanes = G.shape[0]
-        for n, v, name in zip(self.egos[0].tolist(), self.controlled, names):
-            if name in ("FASTER", "SLOWER"):
-                speeds = v.target_speeds
-                index = int(v.speed_to_index(F[n, V])) + (1 if name == "FASTER" else -1)
-                v.speed_index = int(np.clip(index, 0, speeds.size - 1))
-                v.target_speed = v.index_to_speed(v.speed_index)
-                F[n, VT] = v.target_speed
-            elif name in ("LANE_LEFT", "LANE_RIGHT"):
-                lane = min(max(I[n, TLANE] + (1 if name == "LANE_RIGHT" else -1), 0), n_lanes - 1)
-                if _reachable(F, G, n, lane):
-                    I[n, TLANE] = lane
-            elif name != "IDLE":
-                raise ValueError(f"unknown meta-action {name!r}; expected one of DiscreteMetaAction.ACTIONS_ALL")
-        _bases(F, I, G)
+        """``MDPVehicle.act(name)`` of every controlled vehicle (``"FASTER"``, ``"LANE_LEFT"``, ...), on the arrays."""
+        apply_meta_actions(self.F, self.I, self.G, self.egos[0].tolist(), self.controlled, names)
+        _bases(self.F, self.I, self.G)
 
     # observation, rewards, masks ------------------------------------------------------------------
     def observe(self, layout: Any, perception_distance: float, see_behind: bool) -> np.ndarray:
@@ -809,6 +791,35 @@ def substep(
     count = _move(F, I, Q, G, starts, beta, dt, pairs)
     if count:
         collide(pairs[:count], dt)
+
+
+def apply_meta_actions(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    G: np.ndarray,
+    rows: list[int],
+    vehicles: list[Any],
+    names: list[str],
+) -> None:
+    """``MDPVehicle.act(name)`` of the vehicles at ``rows``: only their target speed / lane change.
+
+    The steering and acceleration that highway-env also computes there are overwritten by the
+    substep's ``Road.act``. The objects' ``speed_index`` and ``target_speed`` are updated too.
+    Call :func:`_bases` afterwards (target speeds enter IDM's free-road term).
+    """
+    n_lanes = G.shape[0]
+    for n, v, name in zip(rows, vehicles, names):
+        if name in ("FASTER", "SLOWER"):
+            index = int(v.speed_to_index(F[n, V])) + (1 if name == "FASTER" else -1)
+            v.speed_index = int(np.clip(index, 0, v.target_speeds.size - 1))
+            v.target_speed = v.index_to_speed(v.speed_index)
+            F[n, VT] = v.target_speed
+        elif name in ("LANE_LEFT", "LANE_RIGHT"):
+            lane = min(max(int(I[n, TLANE]) + (1 if name == "LANE_RIGHT" else -1), 0), n_lanes - 1)
+            if _reachable(F, G, n, lane):
+                I[n, TLANE] = lane
+        elif name != "IDLE":
+            raise ValueError(f"unknown meta-action {name!r}; expected one of DiscreteMetaAction.ACTIONS_ALL")
 
 
 def collide_pairs(vehicles: list[Any], F: np.ndarray, I: np.ndarray, pairs: np.ndarray, dt: float) -> None:  # noqa: E741

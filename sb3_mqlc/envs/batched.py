@@ -1,0 +1,265 @@
+"""A batched SB3 VecEnv: K ``MultiAgentHighway-v0`` envs in one set of arrays, one compiled core.
+
+Each env keeps its own :class:`~sb3_mqlc.envs.multi_agent_highway.MultiAgentHighwayEnv` for
+highway-env's placement at reset (Python) and for looking at it (``get_attr``, ``env_method``,
+``render`` sync its vehicle objects first). Between resets, the vehicles of all K envs live in
+the arrays of one batch, and every substep of every env runs in the same compiled calls and the
+same NumPy calls (:func:`sb3_mqlc.envs.compiled_sim.substep`): per-call overhead is paid once
+per batch, not once per env. No processes, no pickling.
+
+It follows :class:`~stable_baselines3.common.vec_env.DummyVecEnv` of K single envs exactly: env
+``k`` is seeded ``seed + k`` at the first reset (:meth:`seed`), ends its episode on a crash or
+the time limit, and is then reset (auto-reset) with ``terminal_observation`` and
+``TimeLimit.truncated`` in its info; observations, rewards, dones and infos are the same numbers
+(``tests/envs/test_batched.py``), and like a ``Monitor`` it puts ``info["episode"]`` (return,
+length, time) into the info of each episode's last step.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from highway_env.envs.common.action import DiscreteMetaAction, MultiAgentAction
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from sb3_mqlc.common.joint_actions import N_ACTIONS
+from sb3_mqlc.envs import compiled_sim as cs
+from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv
+
+
+class BatchedHighwayVecEnv(VecEnv):
+    """K joint ``MultiAgentHighway-v0`` envs stepped together by the compiled core.
+
+    :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
+    :param n_envs: K
+    :param config: env config overrides (as for :class:`MultiAgentHighwayEnv`); ``simulation``
+        must be ``"compiled"`` (the default); ``intention`` and ``show_trajectories`` are not
+        supported here (``ValueError``: use ``DummyVecEnv``)
+    :param seed: env ``k`` is reset with ``seed + k`` at the first :meth:`reset` (``None``: unseeded)
+    """
+
+    def __init__(self, scenario: str = "normal", n_envs: int = 1, config: dict | None = None, seed: int | None = None):
+        if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
+            raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
+        config = dict(config or {})
+        for key, allowed in (("simulation", "compiled"), ("intention", None), ("show_trajectories", False)):
+            if config.get(key, allowed) != allowed:
+                raise ValueError(
+                    f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {config[key]!r}; "
+                    "use vec_env_cls=DummyVecEnv for this config"
+                )
+        ok, reason = cs.compiled_available()
+        if not ok:
+            raise RuntimeError(f"BatchedHighwayVecEnv needs the compiled simulation, unavailable here: {reason}")
+        self.envs = [MultiAgentHighwayEnv(scenario, config=config) for _ in range(int(n_envs))]
+        env = self.envs[0]
+        self._stale: set[int] = set()
+        super().__init__(int(n_envs), env.observation_space, env.action_space)
+        self.n_agents = env.config["controlled_vehicles"]
+        self.frames = int(env.config["simulation_frequency"] // env.config["policy_frequency"])
+        self.dt = 1 / env.config["simulation_frequency"]
+        self.m = env.config["controlled_vehicles"] + env.config["vehicles_count"]
+        self._seeds = [None if seed is None else seed + k for k in range(self.num_envs)]
+        if seed is not None:  # as make_vec_env
+            for k, sub in enumerate(self.envs):
+                sub.action_space.seed(seed + k)
+        self._actions: np.ndarray | None = None
+        self._built = False
+        self._episode_rewards: list[list[float]] = [[] for _ in range(self.num_envs)]
+        self._episode_start = [time.time()] * self.num_envs
+
+    # --- batch arrays ------------------------------------------------------------------------------
+    def _build(self) -> None:
+        k, m = self.num_envs, self.m
+        self.F = np.zeros((k * m, cs.N_FLOAT))
+        self.I = np.zeros((k * m, cs.N_INT), dtype=np.int64)
+        self.Q = np.zeros((k * m, cs.N_PARAM))
+        self.G = self.envs[0].road.G
+        self.starts = np.arange(k + 1, dtype=np.int64) * m
+        self.poff = np.arange(k, dtype=np.int64) * m * m
+        local = np.repeat(np.arange(m), m)
+        self.pair_ego = (self.starts[:-1, None] + local[None, :]).ravel()
+        self.pair_driver = (self.starts[:-1, None] + np.tile(np.arange(m), m)[None, :]).ravel()
+        self.pairs = np.zeros((max(k * m * (m - 1) // 2, 1), 2), dtype=np.int64)
+        self.vehicles: list[Any] = [None] * (k * m)
+        self.controlled: list[list[Any]] = [[] for _ in range(k)]
+        self.egos = np.zeros((k, self.n_agents), dtype=np.int64)
+        self._built = True
+
+    def _load(self, k: int) -> None:
+        """Copy env ``k``'s freshly reset vehicles into its rows of the batch."""
+        road = self.envs[k].road
+        if len(road.packed) != self.m:
+            raise ValueError(f"env {k} has {len(road.packed)} vehicles after reset, expected {self.m}")
+        rows = slice(k * self.m, (k + 1) * self.m)
+        self.F[rows], self.I[rows], self.Q[rows] = road.F, road.I, road.Q
+        self.vehicles[rows] = road.packed
+        self.controlled[k] = road.controlled
+        self.egos[k] = road.egos[0] + k * self.m
+        self._stale.discard(k)
+
+    def _refresh_parameters(self) -> None:
+        self.pair_delta = self.Q[self.pair_driver, cs.DELTA]
+        self.steer_limit = self.Q[:, cs.MAXSTEER].copy()
+        cs._bases(self.F, self.I, self.G)
+
+    def _sync(self, indices: Sequence[int]) -> None:
+        """Write the batch state of envs ``indices`` back into their vehicle objects."""
+        for k in indices:
+            if k in self._stale:
+                rows = slice(k * self.m, (k + 1) * self.m)
+                cs.sync_vehicles(self.vehicles[rows], self.F[rows], self.I[rows], self.envs[k].road.lane_list)
+                self._stale.discard(k)
+
+    # --- VecEnv API ------------------------------------------------------------------------------
+    def reset(self) -> np.ndarray:
+        if not self._built:
+            self._build()
+        obs = np.zeros((self.num_envs, *self.observation_space.shape), dtype=self.observation_space.dtype)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        for k, env in enumerate(self.envs):
+            options = {"options": self._options[k]} if self._options[k] else {}
+            obs[k], self.reset_infos[k] = env.reset(seed=self._seeds[k], **options)
+            self._load(k)
+            self._episode_rewards[k], self._episode_start[k] = [], time.time()
+        self._refresh_parameters()
+        self._seeds = [None] * self.num_envs
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions)
+        shape = (self.num_envs, self.n_agents)
+        if actions.shape != shape or not np.issubdtype(actions.dtype, np.integer):
+            raise ValueError(f"actions must be {shape} integers in [0, {N_ACTIONS}), got shape {actions.shape}")
+        if actions.size and (actions.min() < 0 or actions.max() >= N_ACTIONS):
+            raise ValueError(f"action values must lie in [0, {N_ACTIONS}), got {actions.tolist()}")
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        actions, self._actions = self._actions, None
+        self._meta_actions(actions)
+        for _ in range(self.frames):
+            cs.substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_delta,
+                       self.steer_limit, self.dt, self.pairs, self.envs[0].road.fma_dot, self._collide)  # fmt: skip
+        self._stale.update(range(self.num_envs))
+        env0 = self.envs[0]
+        obs = self._observe()
+        agent_rewards, terminated = self._rewards()
+        masks = self._masks()
+        dones = np.zeros(self.num_envs, dtype=bool)
+        infos: list[dict[str, Any]] = []
+        speeds = self.F[self.egos, cs.V]
+        crashed = self.I[self.egos, cs.CRASHED] != 0
+        for k, env in enumerate(self.envs):
+            env.time += 1 / env0.config["policy_frequency"]
+            env.steps += self.frames
+            truncated = env._is_truncated()
+            info = {
+                "speeds": speeds[k].copy(),
+                "crashed": crashed[k].copy(),
+                "action_mask": masks[k],
+                "action": tuple(int(a) for a in actions[k]),
+                "agent_rewards": agent_rewards[k],
+            }
+            dones[k] = bool(terminated[k]) or truncated
+            info["TimeLimit.truncated"] = bool(truncated and not terminated[k])
+            infos.append(info)
+        rewards = np.array([float(r.sum()) for r in agent_rewards])  # MultiAgentHighwayEnv._reward
+        for k, reward in enumerate(rewards.tolist()):
+            self._episode_rewards[k].append(reward)
+        reset = np.flatnonzero(dones).tolist()
+        for k in reset:
+            infos[k]["terminal_observation"] = obs[k].copy()
+            infos[k]["episode"] = self._episode_info(k)  # as SB3's Monitor records it
+            obs[k], self.reset_infos[k] = self.envs[k].reset()  # as DummyVecEnv: no seed, no options
+            self._load(k)
+            self._episode_rewards[k], self._episode_start[k] = [], time.time()
+        if reset:
+            self._refresh_parameters()
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def _episode_info(self, k: int) -> dict[str, float | int]:
+        rewards = self._episode_rewards[k]
+        return {"r": round(sum(rewards), 6), "l": len(rewards), "t": round(time.time() - self._episode_start[k], 6)}
+
+    def _meta_actions(self, actions: np.ndarray) -> None:
+        for k, env in enumerate(self.envs):
+            agents = env.action_type.agents_action_types
+            if type(env.action_type) is not MultiAgentAction or any(type(a) is not DiscreteMetaAction for a in agents):
+                raise TypeError(f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}")
+            names = [agent.actions[int(a)] for agent, a in zip(agents, actions[k])]
+            cs.apply_meta_actions(self.F, self.I, self.G, self.egos[k].tolist(), self.controlled[k], names)
+        cs._bases(self.F, self.I, self.G)
+
+    def _collide(self, pairs: np.ndarray, dt: float) -> None:
+        cs.collide_pairs(self.vehicles, self.F, self.I, pairs, dt)
+
+    def _observe(self) -> np.ndarray:
+        env = self.envs[0]
+        layout = env.layout
+        ranges = layout.ranges()
+        table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)
+        out = np.empty((self.num_envs, self.n_agents, layout.vehicles_count, 5))
+        cs._observe(self.F, self.Q, self.I, self.G, self.starts, self.egos, float(env.PERCEPTION_DISTANCE),
+                    bool(env.config["see_behind"]), table, out)  # fmt: skip
+        return out.astype(np.float32)
+
+    def _rewards(self) -> tuple[np.ndarray, np.ndarray]:
+        config = self.envs[0].config
+        names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
+        weights = np.array([float(config.get(name, 0)) for name in names])
+        rewards = np.empty(self.egos.shape)
+        terminated = np.empty(self.num_envs, dtype=np.bool_)
+        cs._rewards(self.F, self.I, self.G, self.egos, weights, np.array(config["reward_speed_range"], dtype=np.float64),
+                    bool(config["normalize_reward"]), bool(config["offroad_terminal"]), rewards, terminated)  # fmt: skip
+        return rewards, terminated
+
+    def _masks(self) -> np.ndarray:
+        agent = self.envs[0].action_type.agents_action_types[0]
+        speed_index = np.array([[v.speed_index for v in vs] for vs in self.controlled], dtype=np.int64)
+        out = np.empty((*self.egos.shape, N_ACTIONS), dtype=np.bool_)
+        size = self.controlled[0][0].target_speeds.size
+        cs._masks(self.F, self.I, self.G, self.egos, speed_index, size, agent.lateral, agent.longitudinal, out)
+        return out
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        self._sync(range(self.num_envs))
+        return [env.render() for env in self.envs]
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        self._sync(range(self.num_envs))
+        return super().render(mode)
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        return list(self._get_indices(indices))
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute of each env (its vehicle objects synced with the batch first)."""
+        targets = self._indices(indices)
+        self._sync(targets)
+        return [getattr(self.envs[k], attr_name) for k in targets]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        for k in self._indices(indices):
+            setattr(self.envs[k], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list:
+        """Call a method of each env (its vehicle objects synced first); do not step or reset them this way."""
+        targets = self._indices(indices)
+        self._sync(targets)
+        return [getattr(self.envs[k], method_name)(*method_args, **method_kwargs) for k in targets]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        """``True`` for SB3's ``Monitor`` (this VecEnv records its ``info["episode"]``), else ``False``."""
+        return [wrapper_class is Monitor for _ in self._indices(indices)]
