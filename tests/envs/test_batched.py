@@ -68,3 +68,23 @@ def test_batched_seeds_and_errors():
         BatchedHighwayVecEnv("sparse", n_envs=0)
     with pytest.raises(ValueError, match="vec_env_cls"):
         make_joint_vec_env("sparse", vec_env_cls="threads")
+
+
+@pytest.mark.parametrize("name", ["dqn", "qcombo", "mqlc-no-intention"])
+def test_algorithms_train_identically_on_the_batched_env(name):
+    """MQLC, QCOMBO and the DQN baseline (through AgentVecEnv) learn on it as on DummyVecEnv: same weights."""
+    from sb3_mqlc.experiments.algos import get_algo
+    from tests.conftest import TINY
+
+    spec = get_algo(name)
+    small = {"learning_starts": 10, "batch_size": 8, "buffer_size": 500}
+    untrained = spec.build(make_joint_vec_env("sparse", n_envs=2, seed=0, config=dict(TINY)), 0, dict(small))
+    params = [[p.detach().clone() for p in untrained.policy.parameters()]]
+    for vec_env_cls in (None, "batched"):
+        venv = make_joint_vec_env("sparse", n_envs=2, seed=0, config=dict(TINY), vec_env_cls=vec_env_cls)
+        model = spec.build(venv, 0, dict(small))
+        model.learn(total_timesteps=spec.timesteps(24, 2))
+        params.append([p.detach().clone() for p in model.policy.parameters()])
+    initial, dummy, batched = params
+    assert not all(np.array_equal(a.numpy(), b.numpy()) for a, b in zip(initial, dummy))  # it did learn
+    assert all(np.array_equal(a.numpy(), b.numpy()) for a, b in zip(dummy, batched))
