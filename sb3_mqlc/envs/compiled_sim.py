@@ -56,8 +56,8 @@ except ImportError as exc:  # pragma: no cover - exercised only where Numba is m
 
 # --- state layout ------------------------------------------------------------------------------
 # float state F[n, :]
-X, Y, H, V, VT, TIMER, STEER, ACC, IMPX, IMPY, BASE, U1, HL = range(13)
-N_FLOAT = 13
+X, Y, H, V, VT, TIMER, STEER, ACC, IMPX, IMPY, BASE, U1, HL, COS, SIN = range(15)
+N_FLOAT = 15
 # int state I[n, :]
 LANE, TLANE, CRASHED, HASIMP, KIND = range(5)
 N_INT = 5
@@ -159,9 +159,9 @@ if numba is not None:
         """``IDMVehicle.desired_gap(ego=e, front=f)`` with the parameters of driver ``j``."""
         ab = -Q[j, CAMAX] * Q[j, CAMIN]
         speed = F[e, V]
-        c, s = math.cos(F[e, H]), math.sin(F[e, H])
+        c, s = F[e, COS], F[e, SIN]  # cos / sin of the headings, computed once per substep
         front_speed = F[f, V]
-        cf, sf = math.cos(F[f, H]), math.sin(F[f, H])
+        cf, sf = F[f, COS], F[f, SIN]
         dvx = speed * c - front_speed * cf
         dvy = speed * s - front_speed * sf
         dv = _dot_fma(dvx, dvy, c, s) if fma_dot else _dot_plain(dvx, dvy, c, s)
@@ -306,6 +306,8 @@ if numba is not None:
     ) -> None:
         """``Road.act`` of all envs: lane decisions, accelerations (after ``clip_actions``), steering inputs."""
         n_lanes = G.shape[0]
+        for n in range(F.shape[0]):
+            F[n, COS], F[n, SIN] = math.cos(F[n, H]), math.sin(F[n, H])
         for k in range(starts.shape[0] - 1):
             a, b = starts[k], starts[k + 1]
             m, p0 = b - a, poff[k]
@@ -362,8 +364,8 @@ if numba is not None:
         radius = ((Q[i, DIAG] + Q[j, DIAG]) / 2 + reach) * (1 + 1e-9) + 1e-6
         if abs(dx) > radius or abs(dy) > radius:
             return True  # the stock pre-check rejects the pair
-        ca, sa = math.cos(F[i, H]), math.sin(F[i, H])
-        cb, sb = math.cos(F[j, H]), math.sin(F[j, H])
+        ca, sa = F[i, COS], F[i, SIN]
+        cb, sb = F[j, COS], F[j, SIN]
         la, wa, lb, wb = Q[i, LENGTH] / 2, Q[i, WIDTH] / 2, Q[j, LENGTH] / 2, Q[j, WIDTH] / 2
         ddx = F[i, V] * ca * dt - F[j, V] * cb * dt
         ddy = F[i, V] * sa * dt - F[j, V] * sb * dt
@@ -416,15 +418,19 @@ if numba is not None:
                 I[n, HASIMP] = 0
             heading = heading + speed * math.sin(slip) / (Q[n, LENGTH] / 2) * dt
             F[n, X], F[n, Y], F[n, H] = x, y, heading
+            F[n, COS], F[n, SIN] = math.cos(heading), math.sin(heading)  # for the collision filter
             F[n, V] = speed + F[n, ACC] * dt
             best, best_distance = 0, 0.0  # RoadNetwork.get_closest_lane_index (first minimum)
+            w, w_heading = 0.0, np.nan
             for lane in range(n_lanes):
                 s = x - G[lane, SX]
                 beyond = s - G[lane, LLEN]
                 beyond = 0.0 if 0.0 > beyond else beyond
                 before = 0.0 - s
                 before = 0.0 if 0.0 > before else before
-                w = ((heading - G[lane, LHEAD]) + pi) % two_pi - pi
+                if G[lane, LHEAD] != w_heading:  # the wrapped heading error, once per lane heading
+                    w_heading = G[lane, LHEAD]
+                    w = ((heading - w_heading) + pi) % two_pi - pi
                 distance = abs(y - G[lane, SY]) + beyond + before + 1.0 * abs(w)
                 if lane == 0 or distance < best_distance:
                     best, best_distance = lane, distance
@@ -629,6 +635,11 @@ class CompiledRoad(Road):
     highway-env's own code on the objects and repack.
     """
 
+    fresh = False
+    """Whether the arrays hold the objects' current state (after :meth:`pack` / :meth:`simulate`, until the env
+    hands the objects out again at the end of a step); the array-based observation, rewards and masks are
+    used only then, highway-env's code on the objects otherwise."""
+
     compiled = True
     """Marks the road for :class:`~sb3_mqlc.envs.observation.MultiAgentKinematicsObservation` (no import cycle)."""
 
@@ -665,6 +676,26 @@ class CompiledRoad(Road):
         rows = {id(v): n for n, v in enumerate(self.packed)}
         self.egos = np.array([[rows[id(v)] for v in self.controlled]], dtype=np.int64).reshape(1, -1)
         _bases(self.F, self.I, self.G)
+        self.fresh = True
+
+    def refresh(self) -> None:
+        """Read the vehicles' dynamic state back from the objects (they may have been edited since the last step).
+
+        Positions, headings, speeds, target speeds, timers, lanes, target lanes, crash flags and
+        pending impacts; the driver parameters are read at :meth:`pack` (reset).
+        """
+        if self.packed != self.vehicles:
+            return self.pack(self.controlled)
+        vs, F, I = self.packed, self.F, self.I  # noqa: E741
+        F[:, X:Y + 1] = [v.position for v in vs]
+        F[:, H], F[:, V], F[:, VT] = [v.heading for v in vs], [v.speed for v in vs], [v.target_speed for v in vs]
+        F[:, TIMER] = [getattr(v, "timer", 0.0) for v in vs]
+        I[:, LANE], I[:, TLANE] = [v.lane_index[2] for v in vs], [v.target_lane_index[2] for v in vs]
+        I[:, CRASHED] = [v.crashed for v in vs]
+        I[:, HASIMP] = [v.impact is not None for v in vs]
+        F[:, IMPX:IMPY + 1] = [(0.0, 0.0) if v.impact is None else v.impact for v in vs]
+        _bases(F, I, self.G)
+        self.fresh = True
 
     def pull_targets(self) -> None:
         """Read the controlled vehicles' target speed and lane back from the objects (after meta-actions)."""
@@ -722,8 +753,8 @@ class CompiledRoad(Road):
 
         :param after_frame: called with the frame index after each substep, with the objects synced
         """
-        if self.packed != self.vehicles:
-            self.pack()
+        if not self.fresh:
+            self.refresh()
         for frame in range(frames):
             substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_delta,
                     self.steer_limit, dt, self.pairs, self.fma_dot, self._collide)  # fmt: skip
@@ -735,20 +766,19 @@ class CompiledRoad(Road):
                 if after_frame is not None:
                     after_frame(frame)
         self.sync()
+        self.fresh = True
 
     def _collide(self, pairs: np.ndarray, dt: float) -> None:
         """highway-env's ``handle_collisions`` for the pairs the compiled filter kept, in stock order."""
         collide_pairs(self.packed, self.F, self.I, pairs, dt)
 
     def act(self) -> None:
-        self.sync()
         super().act()
-        self.pack()
+        self.fresh = False
 
     def step(self, dt: float) -> None:
-        self.sync()
         super().step(dt)
-        self.pack()
+        self.fresh = False
 
 
 def substep(

@@ -201,11 +201,23 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         obs, info = super().reset(seed=seed, options=options)
         info["action"] = None  # highway-env puts an unseeded random sample here
+        self._hand_out()
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """highway-env's ``AbstractEnv.step`` on the validated joint action (hooks below)."""
-        return super().step(self._joint_action(action))
+        result = super().step(self._joint_action(action))
+        self._hand_out()
+        return result
+
+    def _hand_out(self) -> None:
+        """The vehicle objects may be read or edited now: the compiled core rereads them at the next step."""
+        if isinstance(self.road, CompiledRoad):
+            self.road.fresh = False
+
+    @property
+    def _arrays_fresh(self) -> bool:
+        return isinstance(self.road, CompiledRoad) and self.road.fresh
 
     def _reset(self) -> None:
         super()._reset()
@@ -217,6 +229,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
         """``AbstractEnv._simulate``: meta-actions at the first frame of a policy step, then the substeps."""
         if not isinstance(self.road, CompiledRoad):
             return super()._simulate(action)
+        if not self.road.fresh:
+            self.road.refresh()
         frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
         dt = 1 / self.config["simulation_frequency"]
         rendering = self.viewer is not None and self.enable_auto_render
@@ -271,7 +285,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def agent_rewards(self) -> np.ndarray:
         """``(N,)`` reward r_i of every controlled vehicle; the step reward is their sum."""
-        if isinstance(self.road, CompiledRoad):
+        if self._arrays_fresh:
             return self.road.rewards(self.config)[0][0]
         return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
 
@@ -288,7 +302,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""
         agents = self.action_type.agents_action_types
-        if isinstance(self.road, CompiledRoad) and all(type(a) is DiscreteMetaAction for a in agents):
+        if self._arrays_fresh and all(type(a) is DiscreteMetaAction for a in agents):
             return self.road.masks(agents[0].lateral, agents[0].longitudinal)[0]
         mask = np.zeros((len(self.controlled_vehicles), N_ACTIONS), dtype=bool)
         for i, agent_action in enumerate(self.action_type.agents_action_types):

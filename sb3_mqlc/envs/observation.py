@@ -74,7 +74,7 @@ class MultiAgentKinematicsObservation(ObservationType):
 
     def observe(self) -> np.ndarray:
         road = self.env.road
-        if getattr(road, "compiled", False):  # the same numbers from the arrays of the compiled core
+        if getattr(road, "fresh", False):  # the same numbers from the arrays of the compiled core
             return road.observe(self.layout, self.env.PERCEPTION_DISTANCE, self.see_behind)[0]
         vehicles = self.env.road.vehicles
         positions, velocities = vehicle_states(vehicles)

@@ -106,18 +106,35 @@ def test_fast_matches_reference_with_trajectories_and_intention():
 
 
 def test_simulation_option():
-    assert MultiAgentHighwayEnv.default_config()["simulation"] == "fast"
+    assert MultiAgentHighwayEnv.default_config()["simulation"] == "compiled"
     with pytest.raises(ValueError, match="simulation"):
         MultiAgentHighwayEnv("sparse", config={"simulation": "warp"})
     env = MultiAgentHighwayEnv("sparse", config={"duration": 2})
     env.reset(seed=0)
-    assert all(type(v) is FastMDPVehicle for v in env.controlled_vehicles)
-    humans = [v for v in env.road.vehicles if v not in env.controlled_vehicles]
+    assert isinstance(env.road, CompiledRoad)  # highway-env's own vehicle classes, simulated on arrays
+    assert all(type(v) is MDPVehicle for v in env.controlled_vehicles)
+    assert all(type(v) in DRIVER_TYPES.values() for v in env.road.vehicles if v not in env.controlled_vehicles)
+    fast = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "fast"})
+    fast.reset(seed=0)
+    assert all(type(v) is FastMDPVehicle for v in fast.controlled_vehicles)
+    humans = [v for v in fast.road.vehicles if v not in fast.controlled_vehicles]
     assert all(type(v) in DRIVER_TYPES.values() for v in humans)
     ref = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "reference"})
     ref.reset(seed=0)
     assert all(type(v) is MDPVehicle for v in ref.controlled_vehicles)
     assert all(type(v) in DRIVER_TYPES.values() for v in ref.road.vehicles if v not in ref.controlled_vehicles)
+
+
+def test_compiled_falls_back_to_fast_with_a_warning(monkeypatch):
+    """Where Numba is missing or a primitive differs, "compiled" runs the fast path and says so."""
+    from sb3_mqlc.envs import compiled_sim, multi_agent_highway
+
+    monkeypatch.setattr(multi_agent_highway, "compiled_available", lambda: (False, "test: no numba"))
+    monkeypatch.setattr(compiled_sim, "_WARNED", set())
+    with pytest.warns(RuntimeWarning, match="falls back to 'fast': test: no numba"):
+        env = MultiAgentHighwayEnv("sparse", config={"duration": 2})
+    env.reset(seed=0)
+    assert isinstance(env.road, FastRoad) and env.simulation == "fast"
 
 
 def test_fast_variants():
@@ -144,7 +161,7 @@ def test_reference_mode_runs_stock_code(monkeypatch):
     for _ in range(3):
         env.step(np.array([1, 0, 2]))
     with pytest.raises(AssertionError, match="fast code path"):
-        fast_env = MultiAgentHighwayEnv("normal", config={"duration": 3})
+        fast_env = MultiAgentHighwayEnv("normal", config={"duration": 3, "simulation": "fast"})
         fast_env.reset(seed=0)
         fast_env.step(np.array([1, 0, 2]))
 
