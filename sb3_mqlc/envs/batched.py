@@ -193,7 +193,9 @@ class BatchedHighwayVecEnv(VecEnv):
         for k, env in enumerate(self.envs):
             agents = env.action_type.agents_action_types
             if type(env.action_type) is not MultiAgentAction or any(type(a) is not DiscreteMetaAction for a in agents):
-                raise TypeError(f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}")
+                raise TypeError(
+                    f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}"
+                )
             names = [agent.actions[int(a)] for agent, a in zip(agents, actions[k])]
             cs.apply_meta_actions(self.F, self.I, self.G, self.egos[k].tolist(), self.controlled[k], names)
         cs._bases(self.F, self.I, self.G)
@@ -203,31 +205,15 @@ class BatchedHighwayVecEnv(VecEnv):
 
     def _observe(self) -> np.ndarray:
         env = self.envs[0]
-        layout = env.layout
-        ranges = layout.ranges()
-        table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)
-        out = np.empty((self.num_envs, self.n_agents, layout.vehicles_count, 5))
-        cs._observe(self.F, self.Q, self.I, self.G, self.starts, self.egos, float(env.PERCEPTION_DISTANCE),
-                    bool(env.config["see_behind"]), table, out)  # fmt: skip
-        return out.astype(np.float32)
+        return cs.observe_agents(self.F, self.Q, self.I, self.G, self.starts, self.egos, env.layout,
+                                 env.PERCEPTION_DISTANCE, env.config["see_behind"])  # fmt: skip
 
     def _rewards(self) -> tuple[np.ndarray, np.ndarray]:
-        config = self.envs[0].config
-        names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
-        weights = np.array([float(config.get(name, 0)) for name in names])
-        rewards = np.empty(self.egos.shape)
-        terminated = np.empty(self.num_envs, dtype=np.bool_)
-        cs._rewards(self.F, self.I, self.G, self.egos, weights, np.array(config["reward_speed_range"], dtype=np.float64),
-                    bool(config["normalize_reward"]), bool(config["offroad_terminal"]), rewards, terminated)  # fmt: skip
-        return rewards, terminated
+        return cs.agent_rewards(self.F, self.I, self.G, self.egos, self.envs[0].config)
 
     def _masks(self) -> np.ndarray:
         agent = self.envs[0].action_type.agents_action_types[0]
-        speed_index = np.array([[v.speed_index for v in vs] for vs in self.controlled], dtype=np.int64)
-        out = np.empty((*self.egos.shape, N_ACTIONS), dtype=np.bool_)
-        size = self.controlled[0][0].target_speeds.size
-        cs._masks(self.F, self.I, self.G, self.egos, speed_index, size, agent.lateral, agent.longitudinal, out)
-        return out
+        return cs.action_masks(self.F, self.I, self.G, self.egos, self.controlled, agent.lateral, agent.longitudinal)
 
     def close(self) -> None:
         for env in self.envs:
@@ -254,7 +240,9 @@ class BatchedHighwayVecEnv(VecEnv):
         for k in self._indices(indices):
             setattr(self.envs[k], attr_name, value)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list:
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list:
         """Call a method of each env (its vehicle objects synced first); do not step or reset them this way."""
         targets = self._indices(indices)
         self._sync(targets)

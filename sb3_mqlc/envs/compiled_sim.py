@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from highway_env.road.road import Road
@@ -249,8 +250,10 @@ if numba is not None:
         self_a = _idm(F, I, Q, G, P, p0, a, m, j, j, old_preceding, fma_dot)
         old_following_a = _idm(F, I, Q, G, P, p0, a, m, j, old_following, j, fma_dot)
         old_following_pred_a = _idm(F, I, Q, G, P, p0, a, m, j, old_following, old_preceding, fma_dot)
-        jerk = self_pred_a - self_a + Q[j, POLITE] * (
-            new_following_pred_a - new_following_a + old_following_pred_a - old_following_a
+        jerk = (
+            self_pred_a
+            - self_a
+            + Q[j, POLITE] * (new_following_pred_a - new_following_a + old_following_pred_a - old_following_a)
         )
         return not jerk < Q[j, GAIN]
 
@@ -445,7 +448,6 @@ if numba is not None:
                         count += 1
         return count
 
-
     @jit
     def _observe(
         F: np.ndarray,
@@ -459,7 +461,7 @@ if numba is not None:
         ranges: np.ndarray,
         out: np.ndarray,
     ) -> None:
-        """``MultiAgentKinematicsObservation.observe`` of every env: ``out[k, i]`` is ego ``egos[k, i]``'s ``(V, 5)``."""
+        """``MultiAgentKinematicsObservation.observe``: ``out[k, i]`` is the ``(V, 5)`` of ego ``egos[k, i]``."""
         count = out.shape[2] - 1
         for k in range(egos.shape[0]):
             a, b = starts[k], starts[k + 1]
@@ -687,13 +689,13 @@ class CompiledRoad(Road):
         if self.packed != self.vehicles:
             return self.pack(self.controlled)
         vs, F, I = self.packed, self.F, self.I  # noqa: E741
-        F[:, X:Y + 1] = [v.position for v in vs]
+        F[:, X : Y + 1] = [v.position for v in vs]
         F[:, H], F[:, V], F[:, VT] = [v.heading for v in vs], [v.speed for v in vs], [v.target_speed for v in vs]
         F[:, TIMER] = [getattr(v, "timer", 0.0) for v in vs]
         I[:, LANE], I[:, TLANE] = [v.lane_index[2] for v in vs], [v.target_lane_index[2] for v in vs]
         I[:, CRASHED] = [v.crashed for v in vs]
         I[:, HASIMP] = [v.impact is not None for v in vs]
-        F[:, IMPX:IMPY + 1] = [(0.0, 0.0) if v.impact is None else v.impact for v in vs]
+        F[:, IMPX : IMPY + 1] = [(0.0, 0.0) if v.impact is None else v.impact for v in vs]
         _bases(F, I, self.G)
         self.fresh = True
 
@@ -712,36 +714,17 @@ class CompiledRoad(Road):
 
     # observation, rewards, masks ------------------------------------------------------------------
     def observe(self, layout: Any, perception_distance: float, see_behind: bool) -> np.ndarray:
-        """``(K, N, V, 5)`` float32 kinematic observation of every agent (``MultiAgentKinematicsObservation``)."""
-        ranges = layout.ranges()
-        table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)
-        out = np.empty((*self.egos.shape, layout.vehicles_count, 5))
-        _observe(self.F, self.Q, self.I, self.G, self.starts, self.egos, float(perception_distance), bool(see_behind),
-                 table, out)  # fmt: skip
-        return out.astype(np.float32)
+        """``(1, N, V, 5)`` float32 kinematic observation of every agent (:func:`observe_agents`)."""
+        return observe_agents(self.F, self.Q, self.I, self.G, self.starts, self.egos, layout, perception_distance,
+                              see_behind)  # fmt: skip
 
     def rewards(self, config: dict) -> tuple[np.ndarray, np.ndarray]:
-        """``(K, N)`` agent rewards (``vehicle_reward``) and ``(K,)`` terminations (``_is_terminated``)."""
-        names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
-        weights = np.array([float(config.get(name, 0)) for name in names])
-        if config["normalize_reward"]:
-            weights[0] = float(config["collision_reward"])
-        speed_range = np.array(config["reward_speed_range"], dtype=np.float64)
-        rewards = np.empty(self.egos.shape)
-        terminated = np.empty(self.egos.shape[0], dtype=np.bool_)
-        _rewards(self.F, self.I, self.G, self.egos, weights, speed_range, bool(config["normalize_reward"]),
-                 bool(config["offroad_terminal"]), rewards, terminated)  # fmt: skip
-        return rewards, terminated
+        """``(1, N)`` agent rewards and ``(1,)`` terminations (:func:`agent_rewards`)."""
+        return agent_rewards(self.F, self.I, self.G, self.egos, config)
 
     def masks(self, lateral: bool = True, longitudinal: bool = True) -> np.ndarray:
-        """``(K, N, 5)`` bool: the meta-actions available to every agent (``get_available_actions``)."""
-        speed_index = np.array([[v.speed_index for v in self.controlled]], dtype=np.int64)
-        sizes = {v.target_speeds.size for v in self.controlled}
-        if len(sizes) != 1:
-            raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
-        out = np.empty((*self.egos.shape, 5), dtype=np.bool_)
-        _masks(self.F, self.I, self.G, self.egos, speed_index, sizes.pop(), lateral, longitudinal, out)
-        return out
+        """``(1, N, 5)`` bool: the meta-actions available to every agent (:func:`action_masks`)."""
+        return action_masks(self.F, self.I, self.G, self.egos, [self.controlled], lateral, longitudinal)
 
     def sync(self) -> None:
         """Write the arrays back into the vehicle objects (positions, headings, speeds, lanes, flags)."""
@@ -823,6 +806,62 @@ def substep(
         collide(pairs[:count], dt)
 
 
+def observe_agents(
+    F: np.ndarray,
+    Q: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    G: np.ndarray,
+    starts: np.ndarray,
+    egos: np.ndarray,
+    layout: Any,
+    perception_distance: float,
+    see_behind: bool,
+) -> np.ndarray:
+    """``(K, N, V, 5)`` float32 ``MultiAgentKinematicsObservation`` of the agents at rows ``egos`` ``(K, N)``."""
+    ranges = layout.ranges()
+    table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)
+    out = np.empty((*egos.shape, layout.vehicles_count, 5))
+    _observe(F, Q, I, G, starts, egos, float(perception_distance), bool(see_behind), table, out)
+    return out.astype(np.float32)
+
+
+def agent_rewards(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    G: np.ndarray,
+    egos: np.ndarray,
+    config: dict,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(K, N)`` rewards (``MultiAgentHighwayEnv.vehicle_reward``) and ``(K,)`` terminations of the agents."""
+    names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
+    weights = np.array([float(config.get(name, 0)) for name in names])
+    speed_range = np.array(config["reward_speed_range"], dtype=np.float64)
+    rewards = np.empty(egos.shape)
+    terminated = np.empty(egos.shape[0], dtype=np.bool_)
+    normalize, offroad = bool(config["normalize_reward"]), bool(config["offroad_terminal"])
+    _rewards(F, I, G, egos, weights, speed_range, normalize, offroad, rewards, terminated)
+    return rewards, terminated
+
+
+def action_masks(
+    F: np.ndarray,
+    I: np.ndarray,  # noqa: E741
+    G: np.ndarray,
+    egos: np.ndarray,
+    controlled: list[list[Any]],
+    lateral: bool,
+    longitudinal: bool,
+) -> np.ndarray:
+    """``(K, N, 5)`` bool ``get_available_actions`` of the agents (``controlled[k][i]``: the object at ``egos[k, i]``)."""
+    speed_index = np.array([[v.speed_index for v in vs] for vs in controlled], dtype=np.int64)
+    sizes = {v.target_speeds.size for vs in controlled for v in vs}
+    if len(sizes) != 1:
+        raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
+    out = np.empty((*egos.shape, 5), dtype=np.bool_)
+    _masks(F, I, G, egos, speed_index, sizes.pop(), lateral, longitudinal, out)
+    return out
+
+
 def apply_meta_actions(
     F: np.ndarray,
     I: np.ndarray,  # noqa: E741
@@ -901,8 +940,9 @@ def pack_vehicles(vehicles: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarr
         elif cls in _MDP_CLASSES:
             kind = KIND_MDP
         else:
+            names = [c.__name__ for c in _IDM_CLASSES]
             raise ValueError(
-                f"the compiled simulation supports MDPVehicle and the IDM drivers {[c.__name__ for c in _IDM_CLASSES]}, "
+                f"the compiled simulation supports MDPVehicle and the IDM drivers {names}, "
                 f"got vehicle {n} of class {cls.__name__}; use simulation='reference'"
             )
         if getattr(v, "route", None):

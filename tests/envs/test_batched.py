@@ -24,7 +24,9 @@ def assert_infos_equal(expected: list[dict], got: list[dict], where: str) -> Non
             assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"], b["episode"]["l"]), where
 
 
-@pytest.mark.parametrize("scenario,config", [("sparse", {"duration": 6}), ("normal", {"duration": 5, "aggressive_ratio": 1.0})])
+@pytest.mark.parametrize(
+    "scenario,config", [("sparse", {"duration": 6}), ("normal", {"duration": 5, "aggressive_ratio": 1.0})]
+)
 def test_batched_matches_single_envs(scenario, config):
     """K = 3 batched envs against DummyVecEnv of 3 single envs: same obs, rewards, dones, infos, auto-resets."""
     n_envs, steps = 3, 14
