@@ -852,7 +852,7 @@ def action_masks(
     lateral: bool,
     longitudinal: bool,
 ) -> np.ndarray:
-    """``(K, N, 5)`` bool ``get_available_actions`` of the agents (``controlled[k][i]``: the object at ``egos[k, i]``)."""
+    """``(K, N, 5)`` bool ``get_available_actions`` of the agents (``controlled[k][i]`` is at ``egos[k, i]``)."""
     speed_index = np.array([[v.speed_index for v in vs] for vs in controlled], dtype=np.int64)
     sizes = {v.target_speeds.size for vs in controlled for v in vs}
     if len(sizes) != 1:
