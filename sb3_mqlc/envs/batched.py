@@ -79,12 +79,8 @@ class BatchedHighwayVecEnv(VecEnv):
         self.I = np.zeros((k * m, cs.N_INT), dtype=np.int64)
         self.Q = np.zeros((k * m, cs.N_PARAM))
         self.G = self.envs[0].road.G
+        self.fma_dot = self.envs[0].road.fma_dot
         self.starts = np.arange(k + 1, dtype=np.int64) * m
-        self.poff = np.arange(k, dtype=np.int64) * m * m
-        local = np.repeat(np.arange(m), m)
-        self.pair_ego = (self.starts[:-1, None] + local[None, :]).ravel()
-        self.pair_driver = (self.starts[:-1, None] + np.tile(np.arange(m), m)[None, :]).ravel()
-        self.pairs = np.zeros((max(k * m * (m - 1) // 2, 1), 2), dtype=np.int64)
         self.vehicles: list[Any] = [None] * (k * m)
         self.controlled: list[list[Any]] = [[] for _ in range(k)]
         self.egos = np.zeros((k, self.n_agents), dtype=np.int64)
@@ -103,9 +99,7 @@ class BatchedHighwayVecEnv(VecEnv):
         self._stale.discard(k)
 
     def _refresh_parameters(self) -> None:
-        self.pair_delta = self.Q[self.pair_driver, cs.DELTA]
-        self.steer_limit = self.Q[:, cs.MAXSTEER].copy()
-        cs._bases(self.F, self.I, self.G)
+        self.scratch = cs.Scratch(self.Q, self.starts)  # the drivers' IDM exponents are drawn at reset
 
     def _sync(self, indices: Sequence[int]) -> None:
         """Write the batch state of envs ``indices`` back into their vehicle objects."""
@@ -146,8 +140,7 @@ class BatchedHighwayVecEnv(VecEnv):
         actions, self._actions = self._actions, None
         self._meta_actions(actions)
         for _ in range(self.frames):
-            cs.substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_delta,
-                       self.steer_limit, self.dt, self.pairs, self.envs[0].road.fma_dot, self._collide)  # fmt: skip
+            cs.substep(self.F, self.I, self.Q, self.G, self.starts, self.scratch, self.dt, self.fma_dot, self._collide)
         self._stale.update(range(self.num_envs))
         env0 = self.envs[0]
         obs = self._observe()
@@ -198,7 +191,6 @@ class BatchedHighwayVecEnv(VecEnv):
                 )
             names = [agent.actions[int(a)] for agent, a in zip(agents, actions[k])]
             cs.apply_meta_actions(self.F, self.I, self.G, self.egos[k].tolist(), self.controlled[k], names)
-        cs._bases(self.F, self.I, self.G)
 
     def _collide(self, pairs: np.ndarray, dt: float) -> None:
         cs.collide_pairs(self.vehicles, self.F, self.I, pairs, dt)

@@ -144,8 +144,8 @@ if numba is not None:
         return high if high < x else x
 
     @jit
-    def _bases(F: np.ndarray, I: np.ndarray, G: np.ndarray) -> None:  # noqa: E741
-        """IDM's ``max(v, 0) / |not_zero(v_target)|`` of every vehicle as an ego."""
+    def _bases(F: np.ndarray, I: np.ndarray, G: np.ndarray, starts: np.ndarray, pair_base: np.ndarray) -> None:  # noqa: E741
+        """IDM's ``max(v, 0) / |not_zero(v_target)|`` of every vehicle as an ego, and of every (ego, driver) pair."""
         for n in range(F.shape[0]):
             target = F[n, VT]
             limit = G[I[n, LANE], SPEEDLIM]
@@ -154,6 +154,27 @@ if numba is not None:
             speed = F[n, V]
             speed = 0.0 if 0.0 > speed else speed
             F[n, BASE] = speed / abs(_not_zero(target))
+        p = 0
+        for k in range(starts.shape[0] - 1):
+            for e in range(starts[k], starts[k + 1]):
+                for _ in range(starts[k], starts[k + 1]):
+                    pair_base[p] = F[e, BASE]
+                    p += 1
+
+    @jit
+    def _scale(x: np.ndarray, factor: float) -> None:
+        for n in range(x.shape[0]):
+            x[n] = factor * x[n]
+
+    @jit
+    def _steer_final(F: np.ndarray, I: np.ndarray, Q: np.ndarray, steering: np.ndarray) -> None:  # noqa: E741
+        """The steering clips of ``steering_control`` and ``act``, and ``clip_actions``' zero for crashed vehicles."""
+        for n in range(F.shape[0]):
+            limit = Q[n, MAXSTEER]
+            value = _clip(_clip(steering[n], -limit, limit), -limit, limit)
+            if I[n, CRASHED] != 0:
+                value = 0.0
+            F[n, STEER] = steering[n] = value
 
     @jit
     def _gap(F: np.ndarray, Q: np.ndarray, j: int, e: int, f: int, fma_dot: bool) -> float:
@@ -306,8 +327,9 @@ if numba is not None:
         starts: np.ndarray,
         poff: np.ndarray,
         fma_dot: bool,
+        u1: np.ndarray,
     ) -> None:
-        """``Road.act`` of all envs: lane decisions, accelerations (after ``clip_actions``), steering inputs."""
+        """``Road.act`` of all envs: lane decisions, accelerations (after ``clip_actions``), steering inputs ``u1``."""
         n_lanes = G.shape[0]
         for n in range(F.shape[0]):
             F[n, COS], F[n, SIN] = math.cos(F[n, H]), math.sin(F[n, H])
@@ -321,7 +343,7 @@ if numba is not None:
                 speed = F[j, V]
                 nz = _not_zero(speed)
                 target = I[j, TLANE]
-                F[j, U1] = _clip(-Q[j, KPL] * (F[j, Y] - G[target, SY]) / nz, -1.0, 1.0)
+                u1[j] = _clip(-Q[j, KPL] * (F[j, Y] - G[target, SY]) / nz, -1.0, 1.0)
                 F[j, HL] = Q[j, LENGTH] / 2 / nz
                 if I[j, CRASHED] != 0:
                     acceleration = -1.0 * speed  # clip_actions
@@ -345,13 +367,13 @@ if numba is not None:
 
     @jit
     def _steer_heading(F: np.ndarray, I: np.ndarray, Q: np.ndarray, G: np.ndarray, arcsin_u1: np.ndarray) -> None:  # noqa: E741
-        """``steering_control`` from ``arcsin(lateral speed command / v)`` to the slip-angle input (into ``U1``)."""
+        """``steering_control`` from ``arcsin(lateral speed command / v)`` to the slip-angle input (in place)."""
         pi, two_pi, quarter = math.pi, 2 * math.pi, np.pi / 4
         for j in range(F.shape[0]):
             heading_command = _clip(arcsin_u1[j], -quarter, quarter)
             heading_ref = G[I[j, TLANE], LHEAD] + heading_command
             heading_rate = Q[j, KPH] * (((heading_ref - F[j, H]) + pi) % two_pi - pi)
-            F[j, U1] = _clip(F[j, HL] * heading_rate, -1.0, 1.0)
+            arcsin_u1[j] = _clip(F[j, HL] * heading_rate, -1.0, 1.0)
 
     @jit
     def _surely_apart(F: np.ndarray, Q: np.ndarray, i: int, j: int, dt: float) -> bool:
@@ -438,7 +460,6 @@ if numba is not None:
                 if lane == 0 or distance < best_distance:
                     best, best_distance = lane, distance
             I[n, LANE] = best
-        _bases(F, I, G)
         count = 0
         for k in range(starts.shape[0] - 1):
             for i in range(starts[k], starts[k + 1]):
@@ -667,17 +688,12 @@ class CompiledRoad(Road):
         self.F, self.I, self.Q = pack_vehicles(self.packed)
         m = len(self.packed)
         self.starts = np.array([0, m], dtype=np.int64)
-        self.poff = np.array([0], dtype=np.int64)
-        self.pair_ego = np.repeat(np.arange(m), m)
-        self.pair_delta = self.Q[np.tile(np.arange(m), m), DELTA]
-        self.steer_limit = self.Q[:, MAXSTEER].copy()
-        self.pairs = np.zeros((max(m * (m - 1) // 2, 1), 2), dtype=np.int64)
+        self.scratch = Scratch(self.Q, self.starts)
         if controlled is None:
             controlled = [v for n, v in enumerate(self.packed) if self.I[n, KIND] == KIND_MDP]
         self.controlled = list(controlled)
         rows = {id(v): n for n, v in enumerate(self.packed)}
         self.egos = np.array([[rows[id(v)] for v in self.controlled]], dtype=np.int64).reshape(1, -1)
-        _bases(self.F, self.I, self.G)
         self.fresh = True
 
     def refresh(self) -> None:
@@ -696,7 +712,6 @@ class CompiledRoad(Road):
         I[:, CRASHED] = [v.crashed for v in vs]
         I[:, HASIMP] = [v.impact is not None for v in vs]
         F[:, IMPX : IMPY + 1] = [(0.0, 0.0) if v.impact is None else v.impact for v in vs]
-        _bases(F, I, self.G)
         self.fresh = True
 
     def pull_targets(self) -> None:
@@ -705,12 +720,10 @@ class CompiledRoad(Road):
         for n, v in zip(self.egos[0].tolist(), self.controlled):
             F[n, VT] = v.target_speed
             I[n, TLANE] = v.target_lane_index[2]
-        _bases(F, I, self.G)
 
     def meta_actions(self, names: list[str]) -> None:
         """``MDPVehicle.act(name)`` of every controlled vehicle (``"FASTER"``, ``"LANE_LEFT"``, ...), on the arrays."""
         apply_meta_actions(self.F, self.I, self.G, self.egos[0].tolist(), self.controlled, names)
-        _bases(self.F, self.I, self.G)
 
     # observation, rewards, masks ------------------------------------------------------------------
     def observe(self, layout: Any, perception_distance: float, see_behind: bool) -> np.ndarray:
@@ -739,8 +752,7 @@ class CompiledRoad(Road):
         if not self.fresh:
             self.refresh()
         for frame in range(frames):
-            substep(self.F, self.I, self.Q, self.G, self.starts, self.poff, self.pair_ego, self.pair_delta,
-                    self.steer_limit, dt, self.pairs, self.fma_dot, self._collide)  # fmt: skip
+            substep(self.F, self.I, self.Q, self.G, self.starts, self.scratch, dt, self.fma_dot, self._collide)
             if self.record_history or after_frame is not None:
                 self.sync()
                 if self.record_history:
@@ -764,46 +776,55 @@ class CompiledRoad(Road):
         self.fresh = False
 
 
+class Scratch:
+    """Work arrays of :func:`substep` for a batch of vehicles (``starts``: the first row of each env)."""
+
+    def __init__(self, Q: np.ndarray, starts: np.ndarray) -> None:
+        sizes = np.diff(starts)
+        self.poff = np.concatenate([[0], np.cumsum(sizes * sizes)[:-1]]).astype(np.int64)
+        """Offset of each env's (ego, driver) pairs in the pair arrays."""
+        drivers = np.concatenate([np.tile(np.arange(a, b), b - a) for a, b in zip(starts[:-1], starts[1:])])
+        self.pair_delta = np.ascontiguousarray(Q[drivers.astype(np.int64), DELTA])
+        self.pair_base = np.zeros(len(drivers))
+        self.power = np.zeros(len(drivers))
+        self.buf = np.zeros(Q.shape[0])
+        self.pairs = np.zeros((max(int((sizes * (sizes - 1) // 2).sum()), 1), 2), dtype=np.int64)
+
+
 def substep(
     F: np.ndarray,
     I: np.ndarray,  # noqa: E741
     Q: np.ndarray,
     G: np.ndarray,
     starts: np.ndarray,
-    poff: np.ndarray,
-    pair_ego: np.ndarray,
-    pair_delta: np.ndarray,
-    steer_limit: np.ndarray,
+    scratch: Scratch,
     dt: float,
-    pairs: np.ndarray,
     fma_dot: bool,
     collide: Callable[[np.ndarray, float], None],
 ) -> None:
     """One ``Road.act`` + ``Road.step`` of every vehicle in the arrays (all envs of a batch).
 
-    :param pair_ego: for each (ego, driver) pair of one env, the ego's row (``pair_delta``: the driver's ``DELTA``)
-    :param steer_limit: every vehicle's ``MAX_STEERING_ANGLE``
-    :param pairs: scratch space for the collision candidates
-    :param collide: runs highway-env's collision test on the candidate pairs
+    :param collide: runs highway-env's collision test on the candidate pairs (rows ``i < j``)
     """
-    power = np.power(F[pair_ego, BASE], pair_delta)  # IDM's free-road term of every (ego, driver) pair
-    _decide(F, I, Q, G, power, starts, poff, fma_dot)
+    s = scratch
+    buf = s.buf
+    _bases(F, I, G, starts, s.pair_base)
+    np.power(s.pair_base, s.pair_delta, out=s.power)  # IDM's free-road term of every (ego, driver) pair
+    _decide(F, I, Q, G, s.power, starts, s.poff, fma_dot, buf)
     # ControlledVehicle.steering_control: its NumPy calls on all vehicles, compiled in between
-    _steer_heading(F, I, Q, G, np.arcsin(F[:, U1]))
-    steering = np.arcsin(F[:, U1])
-    np.tan(steering, out=steering)
-    np.multiply(2, steering, out=steering)
-    np.arctan(steering, out=steering)
-    np.maximum(steering, -steer_limit, out=steering)  # np.clip; the bounds are non-zero, so ties are equal
-    np.minimum(steering, steer_limit, out=steering)
-    np.copyto(steering, 0.0, where=I[:, CRASHED] != 0)  # Vehicle.clip_actions
-    F[:, STEER] = steering
-    beta = np.tan(steering)  # Vehicle.step's slip angle
-    np.multiply(1 / 2, beta, out=beta)
-    np.arctan(beta, out=beta)
-    count = _move(F, I, Q, G, starts, beta, dt, pairs)
+    np.arcsin(buf, out=buf)
+    _steer_heading(F, I, Q, G, buf)
+    np.arcsin(buf, out=buf)
+    np.tan(buf, out=buf)
+    _scale(buf, 2.0)
+    np.arctan(buf, out=buf)
+    _steer_final(F, I, Q, buf)  # the clips, and Vehicle.clip_actions
+    np.tan(buf, out=buf)  # Vehicle.step's slip angle
+    _scale(buf, 1 / 2)
+    np.arctan(buf, out=buf)
+    count = _move(F, I, Q, G, starts, buf, dt, s.pairs)
     if count:
-        collide(pairs[:count], dt)
+        collide(s.pairs[:count], dt)
 
 
 def observe_agents(
@@ -874,7 +895,6 @@ def apply_meta_actions(
 
     The steering and acceleration that highway-env also computes there are overwritten by the
     substep's ``Road.act``. The objects' ``speed_index`` and ``target_speed`` are updated too.
-    Call :func:`_bases` afterwards (target speeds enter IDM's free-road term).
     """
     n_lanes = G.shape[0]
     for n, v, name in zip(rows, vehicles, names):
@@ -995,6 +1015,21 @@ def sync_vehicles(vehicles: list[Any], F: np.ndarray, I: np.ndarray, lane_list: 
         v.action = {"steering": f[STEER], "acceleration": f[ACC]}
         if i[KIND] == KIND_IDM:
             v.timer = f[TIMER]
+
+
+def warm_up() -> bool:
+    """Compile (or load from Numba's on-disk cache) every kernel once; ``False`` where the core is unavailable.
+
+    ``scripts/setup.sh`` calls it so that the first env of a fresh install does not pay the compile.
+    """
+    if not compiled_available()[0]:
+        return False
+    from sb3_mqlc.envs.batched import BatchedHighwayVecEnv
+
+    venv = BatchedHighwayVecEnv("sparse", 1, config={"duration": 2}, seed=0)
+    venv.reset()
+    venv.step(np.ones((1, venv.n_agents), dtype=np.int64))
+    return True
 
 
 def warn_fallback(reason: str) -> None:
