@@ -673,6 +673,7 @@ class CompiledRoad(Road):
             raise RuntimeError(f"the compiled simulation is unavailable: {reason}")
         self.lane_list, self.G = _lane_table(self)
         self.lane_indices = [index for index, _ in self.lane_list]
+        _fast_lane_lookups(self.network, self.lane_list)
         self.fma_dot = compiled_primitives()["dot"] == "fma"
         self.packed: list[Any] = []
 
@@ -947,6 +948,44 @@ def _lane_table(road: Road) -> tuple[list[tuple[Any, Any]], np.ndarray]:
         G[i] = (lane.start[0], lane.start[1], lane.length, lane.width, lane.forbidden, limit, lane.heading,
                 lane.VEHICLE_LENGTH)  # fmt: skip
     return lane_list, G
+
+
+def _fast_lane_lookups(network: Any, lane_list: list[tuple[Any, Any]]) -> None:
+    """Give this road's lanes and network scalar ``local_coordinates`` / ``get_closest_lane_index``.
+
+    highway-env's placement at reset calls them O(vehicles^2) times with NumPy on 2-vectors. For a
+    straight +x lane, ``np.dot(position - start, direction)`` is ``dx * 1 + dy * 0`` whatever
+    the rounding mode of the dot product (both products are exact), i.e. ``dx + dy * 0.0``,
+    signed zeros included; the closest lane is the first minimum of the same distances, summed
+    in the same order (as in :mod:`sb3_mqlc.envs.fast_sim`). Only the lanes of a
+    :class:`CompiledRoad` are changed (a new network per reset).
+    """
+    geometry = []
+    for index, lane in lane_list:
+        sx, sy = float(lane.start[0]), float(lane.start[1])
+        geometry.append((index, sx, sy, float(lane.length), float(lane.heading)))
+
+        def local_coordinates(position: np.ndarray, sx: float = sx, sy: float = sy) -> tuple[float, float]:
+            dx, dy = float(position[0]) - sx, float(position[1]) - sy
+            return dx + dy * 0.0, dy + dx * 0.0
+
+        lane.local_coordinates = local_coordinates
+    pi, two_pi = math.pi, 2 * math.pi
+
+    def get_closest_lane_index(position: np.ndarray, heading: float | None = None) -> Any:
+        x, y = float(position[0]), float(position[1])
+        best, best_distance = None, 0.0
+        for index, sx, sy, length, lane_heading in geometry:
+            dx, dy = x - sx, y - sy
+            s, r = dx + dy * 0.0, dy + dx * 0.0
+            distance = abs(r) + max(s - length, 0) + max(0 - s, 0)
+            if heading is not None:
+                distance = distance + 1.0 * abs(((heading - lane_heading) + pi) % two_pi - pi)
+            if best is None or distance < best_distance:
+                best, best_distance = index, distance
+        return best
+
+    network.get_closest_lane_index = get_closest_lane_index
 
 
 def pack_vehicles(vehicles: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
