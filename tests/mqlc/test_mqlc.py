@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_mqlc import MQLC, QCOMBO
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
-from tests.mqlc.conftest import SMALL_NETS, TINY, SpacesEnv, joint_box, make_tiny_env
+from tests.helpers import SMALL_NETS, TINY, SpacesEnv, joint_box, make_tiny_env
 
 
 def small(policy: str = "MultiAgentHighway", **kwargs) -> dict:
@@ -157,6 +157,49 @@ def test_defaults_from_table_3():
     assert model.policy.global_optimizer.param_groups[0]["lr"] == 5e-3
     assert (model.speed_variance_weight, model.urgency_threshold, model.top_n) == (2.0, 1.0, 2)
     assert model.global_q.q_net[-1].out_features == 125 and model.individual_q.q_net[-1].in_features == 520
+
+
+def test_urgency_kwargs_alpha_is_kept_and_a_conflict_is_an_error():
+    # regression: the top-level default (2.0) used to override urgency_kwargs' alpha silently
+    env = SpacesEnv(joint_box(2), spaces.MultiDiscrete([5, 5]))
+    model = MQLC("MlpPolicy", env, urgency_kwargs={"speed_variance_weight": 3.0}, **small("MlpPolicy"))
+    assert model.speed_variance_weight == 3.0 and model.policy.urgency_config.speed_variance_weight == 3.0
+    assert MQLC("MlpPolicy", env, speed_variance_weight=0.5, **small("MlpPolicy")).speed_variance_weight == 0.5
+    with pytest.raises(ValueError, match="speed_variance_weight=5.0 but urgency_kwargs has speed_variance_weight=3.0"):
+        MQLC("MlpPolicy", env, speed_variance_weight=5.0, urgency_kwargs={"speed_variance_weight": 3.0})
+
+
+def test_policy_owns_arbitration_settings_and_the_algorithm_aliases_them(tiny_env, tmp_path):
+    model = MQLC("MlpPolicy", tiny_env, arbitration="global", top_n=3, urgency_threshold=0.5, **small("MlpPolicy"))
+    assert (model.policy.arbitration, model.policy.top_n, model.policy.urgency_threshold) == ("global", 3, 0.5)
+    model.top_n, model.urgency_threshold = 1, 2.0
+    assert (model.policy.top_n, model.policy.urgency_threshold) == (1, 2.0)
+    with pytest.raises(ValueError, match=r"top_n must be in \[1, 5\], got 9"):
+        model.top_n = 9
+    with pytest.raises(ValueError, match="arbitration must be one of"):
+        model.set_arbitration("vote")
+    model.set_arbitration("individual")
+    model.save(tmp_path / "m")
+    loaded = MQLC.load(tmp_path / "m", device="cpu")
+    assert (loaded.arbitration, loaded.top_n, loaded.urgency_threshold) == ("individual", 1, 2.0)
+
+
+def test_models_saved_with_algorithm_owned_settings_load_them_into_the_policy():
+    from sb3_mqlc.mqlc.mqlc import _adopt_legacy_arbitration_settings
+
+    # what MQLC.load put in the algorithm's __dict__ from a zip saved before the policy owned them
+    attributes = {"arbitration": "global", "top_n": 3, "urgency_threshold": 0.7, "speed_variance_weight": 1.5}
+    attributes["urgency_kwargs"], attributes["gamma"] = {"density_radius": 10.0}, 0.8
+    policy_kwargs = {"net_arch": [8]}
+    _adopt_legacy_arbitration_settings(attributes, policy_kwargs)
+    assert attributes == {"gamma": 0.8}
+    assert policy_kwargs == {
+        "net_arch": [8],
+        "arbitration": "global",
+        "top_n": 3,
+        "urgency_threshold": 0.7,
+        "urgency_kwargs": {"density_radius": 10.0, "speed_variance_weight": 1.5},
+    }
 
 
 def test_env_id_string():
