@@ -113,7 +113,8 @@ class BatchedHighwayVecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         if not self._built:
             self._build()
-        obs = np.zeros((self.num_envs, *self.observation_space.shape), dtype=self.observation_space.dtype)
+        shape = (self.num_envs, *self.envs[0].observation_space.shape)
+        obs = np.zeros(shape, dtype=self.observation_space.dtype)
         self.reset_infos = [{} for _ in range(self.num_envs)]
         for k, env in enumerate(self.envs):
             options = {"options": self._options[k]} if self._options[k] else {}

@@ -52,7 +52,7 @@ try:  # Numba is a core dependency; without it the env falls back to the fast pa
 
     NUMBA_IMPORT_ERROR: str | None = None
 except ImportError as exc:  # pragma: no cover - exercised only where Numba is missing
-    numba = None
+    numba = None  # type: ignore[assignment]
     NUMBA_IMPORT_ERROR = str(exc)
 
 # --- state layout ------------------------------------------------------------------------------
@@ -115,7 +115,7 @@ if numba is not None:
 
     @jit
     def _dot_fma(a0: float, a1: float, b0: float, b1: float) -> float:
-        return _fma(a1, b1, a0 * b0)
+        return _fma(a1, b1, a0 * b0)  # type: ignore[call-arg]  # an intrinsic: typed by Numba
 
     @jit
     def _dot_plain(a0: float, a1: float, b0: float, b1: float) -> float:

@@ -221,7 +221,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def _reset(self) -> None:
         super()._reset()
-        self._agent_rewards = None
+        self._agent_rewards: np.ndarray | None = None
         if isinstance(self.road, CompiledRoad):
             self.road.pack(self.controlled_vehicles)
 
@@ -233,7 +233,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
             self.road.refresh()
         frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
         dt = 1 / self.config["simulation_frequency"]
-        rendering = self.viewer is not None and self.enable_auto_render
+        rendering = self.viewer is not None and bool(getattr(self, "enable_auto_render", False))
 
         def after_frame(frame: int) -> None:
             if frame < frames - 1:  # the last frame is rendered through env.render() as usual
@@ -291,8 +291,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def _reward(self, action: Any) -> float:
         """The step reward: the sum of the agents' rewards (kept for ``info["agent_rewards"]``)."""
-        self._agent_rewards = self.agent_rewards()
-        return float(self._agent_rewards.sum())
+        rewards = self._agent_rewards = self.agent_rewards()
+        return float(rewards.sum())
 
     def _is_terminated(self) -> bool:
         """The episode ends when any controlled vehicle crashes (or leaves the road, if configured)."""
