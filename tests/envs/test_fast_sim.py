@@ -242,3 +242,18 @@ def test_subproc_vec_env_rollout():
         assert obs.shape == (2, 2, 5, 5) and rewards.shape == (2,) and len(infos) == 2
     finally:
         venv.close()
+
+
+def test_compiled_rendering_shows_the_current_vehicles():
+    """rgb_array frames of the compiled env equal the reference env's (the vehicle objects are synced)."""
+    frames = []
+    for mode in ("reference", "compiled"):
+        env = MultiAgentHighwayEnv("sparse", config={"duration": 3, "simulation": mode}, render_mode="rgb_array")
+        env.reset(seed=4)
+        env.render()  # opens the viewer: later steps render their intermediate frames too
+        for action in ([1, 1], [0, 3], [2, 4]):
+            env.step(np.array(action))
+        frames.append(env.render())
+        env.close()
+    assert frames[0].shape[-1] == 3 and frames[0].std() > 0
+    assert np.array_equal(frames[0], frames[1])
