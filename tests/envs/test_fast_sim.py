@@ -100,6 +100,29 @@ def test_fast_matches_reference_all_aggressive():
     run_pair("dense", 7, {"duration": 10, "aggressive_ratio": 1.0})
 
 
+@pytest.mark.parametrize(
+    "scenario,seed,config",
+    [
+        (
+            "normal",
+            21,
+            {"duration": 8, "normalize_reward": False, "collision_reward": -2, "right_lane_reward": 0.3,
+             "reward_speed_range": [15, 35], "offroad_terminal": True},
+        ),
+        (
+            "sparse",
+            22,
+            {"duration": 10, "lanes_count": 3, "observed_vehicles": 3, "perception_distance": 60.0,
+             "see_behind": True, "policy_frequency": 3},
+        ),
+        ("sparse", 23, {"duration": 6, "initial_speed_range": [5.0, 45.0], "speed_limit": 20}),
+    ],
+)  # fmt: skip
+def test_fast_matches_reference_other_configs(scenario, seed, config):
+    """Reward settings, fewer lanes, see_behind, 3 decisions per second, speeds above MAX_SPEED."""
+    run_pair(scenario, seed, config)
+
+
 def test_fast_matches_reference_with_trajectories_and_intention():
     """show_trajectories (vehicle histories) and an intention predictor fed by the trajectories."""
     run_pair("normal", 3, {"duration": 5, "show_trajectories": True, "intention": "constant_velocity"})
