@@ -194,7 +194,7 @@ class BatchedHighwayVecEnv(VecEnv):
             cs.apply_meta_actions(self.F, self.I, self.G, self.egos[k].tolist(), self.controlled[k], names)
 
     def _collide(self, pairs: np.ndarray, dt: float) -> None:
-        cs.collide_pairs(self.vehicles, self.F, self.I, pairs, dt)
+        cs.collide(self.vehicles, self.F, self.I, self.Q, pairs, dt, self.fma_dot)
 
     def _observe(self) -> np.ndarray:
         env = self.envs[0]

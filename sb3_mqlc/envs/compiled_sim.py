@@ -414,6 +414,102 @@ if numba is not None:
         return False
 
     @jit
+    def _dot(a0: float, a1: float, b0: float, b1: float, fma_dot: bool) -> float:
+        return _dot_fma(a0, a1, b0, b1) if fma_dot else _dot_plain(a0, a1, b0, b1)
+
+    @jit
+    def _polygon(F: np.ndarray, Q: np.ndarray, n: int, fma_dot: bool) -> np.ndarray:
+        """``RoadObject.polygon()``: the 4 corners (rotation ``@`` corners, plus the position) and the first again."""
+        c, s = F[n, COS], F[n, SIN]
+        hl, hw = Q[n, LENGTH] / 2, Q[n, WIDTH] / 2
+        out = np.empty((5, 2))
+        corners = ((-hl, -hw), (-hl, hw), (hl, hw), (hl, -hw))
+        for k in range(4):
+            px, py = corners[k]
+            out[k, 0] = _dot(c, -s, px, py, fma_dot) + F[n, X]
+            out[k, 1] = _dot(s, c, px, py, fma_dot) + F[n, Y]
+        out[4] = out[0]
+        return out
+
+    @jit
+    def _project(polygon: np.ndarray, ax: float, ay: float, fma_dot: bool) -> tuple[float, float]:
+        low = high = _dot(polygon[0, 0], polygon[0, 1], ax, ay, fma_dot)
+        for k in range(1, 5):
+            p = _dot(polygon[k, 0], polygon[k, 1], ax, ay, fma_dot)
+            if p < low:
+                low = p
+            if p > high:
+                high = p
+        return low, high
+
+    @jit
+    def _interval_distance(min_a: float, max_a: float, min_b: float, max_b: float) -> float:
+        return min_b - max_a if min_a < min_b else min_a - max_b
+
+    @jit
+    def _collide_pair(F: np.ndarray, I: np.ndarray, Q: np.ndarray, i: int, j: int, dt: float, fma_dot: bool) -> None:  # noqa: E741
+        """``vehicles[i].handle_collisions(vehicles[j], dt)``: stock ``_is_colliding`` and ``are_polygons_intersecting``."""
+        dx, dy = F[j, X] - F[i, X], F[j, Y] - F[i, Y]
+        if math.sqrt(_dot(dx, dy, dx, dy, fma_dot)) > (Q[i, DIAG] + Q[j, DIAG]) / 2 + F[i, V] * dt:
+            return
+        a, b = _polygon(F, Q, i, fma_dot), _polygon(F, Q, j, fma_dot)
+        dax, day = F[i, V] * F[i, COS] * dt, F[i, V] * F[i, SIN] * dt  # velocity * dt
+        dbx, dby = F[j, V] * F[j, COS] * dt, F[j, V] * F[j, SIN] * dt
+        ddx, ddy = dax - dbx, day - dby
+        intersecting = will_intersect = True
+        min_distance = np.inf
+        tx = ty = 0.0
+        done = False
+        for which in range(2):
+            polygon = a if which == 0 else b
+            for k in range(4):
+                nx = -polygon[k + 1, 1] + polygon[k, 1]
+                ny = polygon[k + 1, 0] - polygon[k, 0]
+                norm = math.sqrt(_dot(nx, ny, nx, ny, fma_dot))
+                nx, ny = nx / norm, ny / norm
+                min_a, max_a = _project(a, nx, ny, fma_dot)
+                min_b, max_b = _project(b, nx, ny, fma_dot)
+                if _interval_distance(min_a, max_a, min_b, max_b) > 0:
+                    intersecting = False
+                projection = _dot(nx, ny, ddx, ddy, fma_dot)
+                if projection < 0:
+                    min_a += projection
+                else:
+                    max_a += projection
+                distance = _interval_distance(min_a, max_a, min_b, max_b)
+                if distance > 0:
+                    will_intersect = False
+                if not intersecting and not will_intersect:
+                    done = True
+                    break
+                if abs(distance) < min_distance:
+                    min_distance = abs(distance)
+                    cx = (((a[0, 0] + a[1, 0]) + a[2, 0]) + a[3, 0]) / 4 - (
+                        ((b[0, 0] + b[1, 0]) + b[2, 0]) + b[3, 0]
+                    ) / 4
+                    cy = (((a[0, 1] + a[1, 1]) + a[2, 1]) + a[3, 1]) / 4 - (
+                        ((b[0, 1] + b[1, 1]) + b[2, 1]) + b[3, 1]
+                    ) / 4
+                    if _dot(cx, cy, nx, ny, fma_dot) > 0:
+                        tx, ty = nx, ny
+                    else:
+                        tx, ty = -nx, -ny
+            if done:
+                break
+        if will_intersect:
+            tx, ty = min_distance * tx, min_distance * ty
+            F[i, IMPX], F[i, IMPY], I[i, HASIMP] = tx / 2, ty / 2, 1
+            F[j, IMPX], F[j, IMPY], I[j, HASIMP] = -tx / 2, -ty / 2, 1
+        if intersecting:
+            I[i, CRASHED] = 1
+            I[j, CRASHED] = 1
+
+    @jit
+    def _collide_all(F: np.ndarray, I: np.ndarray, Q: np.ndarray, pairs: np.ndarray, dt: float, fma_dot: bool) -> None:  # noqa: E741
+        for r in range(pairs.shape[0]):
+            _collide_pair(F, I, Q, pairs[r, 0], pairs[r, 1], dt, fma_dot)
+
+    @jit
     def _move(
         F: np.ndarray,
         I: np.ndarray,  # noqa: E741
@@ -632,16 +728,52 @@ def compiled_primitives() -> dict[str, str]:
             _CHECKED["dot"] = name
             break
     _CHECKED["square"] = "python" if PRIMITIVES.get("square") == "python" else "differs"
+    _CHECKED["collision"] = "numba" if _collisions_agree(_CHECKED["dot"] == "fma") else "highway-env"
     for name in ("tan", "arctan", "arcsin", "power"):
         _CHECKED[name] = "numpy"
     return dict(_CHECKED)
+
+
+def _collision_scenes(count: int, seed: int) -> list[tuple[Any, Any]]:
+    """Pairs of highway-env vehicles close enough for the polygon test (touching, overlapping or near)."""
+    from highway_env.road.road import RoadNetwork
+
+    rng = np.random.default_rng(seed)
+    road = Road(RoadNetwork.straight_road_network(6, length=500.0))
+    scenes = []
+    for _ in range(count):
+        a = IDMVehicle(road, [100.0 + rng.uniform(-1, 1), 4.0 + rng.uniform(-1, 1)], float(rng.normal(0, 0.2)),
+                       float(rng.uniform(0, 40)))  # fmt: skip
+        offset = rng.uniform([-8, -4], [8, 4])
+        b = IDMVehicle(road, a.position + offset, float(rng.normal(0, 0.2)), float(rng.uniform(0, 40)))
+        scenes.append((a, b))
+    return scenes
+
+
+def compiled_collision_matches(a: Any, b: Any, dt: float, fma_dot: bool) -> bool:
+    """Whether :func:`_collide_pair` gives exactly what ``a.handle_collisions(b, dt)`` gives (impacts, crashes)."""
+    F, I, Q = pack_vehicles([a, b])  # noqa: E741
+    F[:, COS], F[:, SIN] = np.cos(F[:, H]), np.sin(F[:, H])
+    _collide_pair(F, I, Q, 0, 1, dt, fma_dot)
+    a.handle_collisions(b, dt)
+    for n, v in enumerate((a, b)):
+        impact = None if not I[n, HASIMP] else [F[n, IMPX], F[n, IMPY]]
+        stock = None if v.impact is None else v.impact.tolist()
+        if impact != stock or bool(I[n, CRASHED]) != v.crashed:
+            return False
+    return True
+
+
+def _collisions_agree(fma_dot: bool) -> bool:
+    """The compiled collision test against highway-env's on a few hundred close pairs (checked once)."""
+    return all(compiled_collision_matches(a, b, 1 / 15, fma_dot) for a, b in _collision_scenes(400, 2024))
 
 
 def compiled_available() -> tuple[bool, str]:
     """``(True, "")`` where the compiled core is exact on this machine, else ``(False, reason)``."""
     if numba is None:
         return False, f"numba is not importable ({NUMBA_IMPORT_ERROR})"
-    bad = sorted(name for name, how in compiled_primitives().items() if how == "differs")
+    bad = sorted(name for name, how in compiled_primitives().items() if how == "differs")  # "collision" falls back
     if bad:
         return False, f"compiled primitives differ from NumPy here: {bad}"
     return True, ""
@@ -766,7 +898,7 @@ class CompiledRoad(Road):
 
     def _collide(self, pairs: np.ndarray, dt: float) -> None:
         """highway-env's ``handle_collisions`` for the pairs the compiled filter kept, in stock order."""
-        collide_pairs(self.packed, self.F, self.I, pairs, dt)
+        collide(self.packed, self.F, self.I, self.Q, pairs, dt, self.fma_dot)
 
     def act(self) -> None:
         super().act()
@@ -910,6 +1042,15 @@ def apply_meta_actions(
                 I[n, TLANE] = lane
         elif name != "IDLE":
             raise ValueError(f"unknown meta-action {name!r}; expected one of DiscreteMetaAction.ACTIONS_ALL")
+
+
+def collide(vehicles: list[Any], F: np.ndarray, I: np.ndarray, Q: np.ndarray, pairs: np.ndarray, dt: float,  # noqa: E741
+            fma_dot: bool) -> None:  # fmt: skip
+    """The collision test of the candidate ``pairs``: compiled where it matched highway-env's on this machine."""
+    if _CHECKED.get("collision") == "numba":
+        _collide_all(F, I, Q, pairs, dt, fma_dot)
+    else:
+        collide_pairs(vehicles, F, I, pairs, dt)
 
 
 def collide_pairs(vehicles: list[Any], F: np.ndarray, I: np.ndarray, pairs: np.ndarray, dt: float) -> None:  # noqa: E741

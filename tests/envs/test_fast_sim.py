@@ -280,3 +280,16 @@ def test_compiled_rendering_shows_the_current_vehicles():
         env.close()
     assert frames[0].shape[-1] == 3 and frames[0].std() > 0
     assert np.array_equal(frames[0], frames[1])
+
+
+def test_compiled_collision_test_is_highway_envs():
+    """The compiled polygon test gives highway-env's crashes and impacts exactly, on close random pairs."""
+    from sb3_mqlc.envs import compiled_sim
+
+    how = compiled_sim.compiled_primitives()
+    assert how["collision"] in ("numba", "highway-env")  # highway-env's own code where they differ
+    scenes = compiled_sim._collision_scenes(1500, 99)
+    matches = [compiled_sim.compiled_collision_matches(a, b, 1 / 15, how["dot"] == "fma") for a, b in scenes]
+    assert sum(a.crashed for a, _ in scenes) > 300 and sum(a.impact is not None for a, _ in scenes) > 300
+    if how["collision"] == "numba":
+        assert all(matches)
