@@ -448,7 +448,7 @@ if numba is not None:
 
     @jit
     def _collide_pair(F: np.ndarray, I: np.ndarray, Q: np.ndarray, i: int, j: int, dt: float, fma_dot: bool) -> None:  # noqa: E741
-        """``vehicles[i].handle_collisions(vehicles[j], dt)``: stock ``_is_colliding`` and ``are_polygons_intersecting``."""
+        """``vehicles[i].handle_collisions(vehicles[j], dt)``: the stock ``_is_colliding`` (polygon SAT test)."""
         dx, dy = F[j, X] - F[i, X], F[j, Y] - F[i, Y]
         if math.sqrt(_dot(dx, dy, dx, dy, fma_dot)) > (Q[i, DIAG] + Q[j, DIAG]) / 2 + F[i, V] * dt:
             return
