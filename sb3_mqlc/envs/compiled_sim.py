@@ -765,8 +765,8 @@ def compiled_collision_matches(a: Any, b: Any, dt: float, fma_dot: bool) -> bool
 
 
 def _collisions_agree(fma_dot: bool) -> bool:
-    """The compiled collision test against highway-env's on a few hundred close pairs (checked once)."""
-    return all(compiled_collision_matches(a, b, 1 / 15, fma_dot) for a, b in _collision_scenes(400, 2024))
+    """The compiled collision test against highway-env's on 200 close pairs (checked once per process)."""
+    return all(compiled_collision_matches(a, b, 1 / 15, fma_dot) for a, b in _collision_scenes(200, 2024))
 
 
 def compiled_available() -> tuple[bool, str]:

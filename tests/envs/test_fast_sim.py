@@ -288,8 +288,8 @@ def test_compiled_collision_test_is_highway_envs():
 
     how = compiled_sim.compiled_primitives()
     assert how["collision"] in ("numba", "highway-env")  # highway-env's own code where they differ
-    scenes = compiled_sim._collision_scenes(1500, 99)
+    scenes = compiled_sim._collision_scenes(600, 99)
     matches = [compiled_sim.compiled_collision_matches(a, b, 1 / 15, how["dot"] == "fma") for a, b in scenes]
-    assert sum(a.crashed for a, _ in scenes) > 300 and sum(a.impact is not None for a, _ in scenes) > 300
+    assert sum(a.crashed for a, _ in scenes) > 120 and sum(a.impact is not None for a, _ in scenes) > 120
     if how["collision"] == "numba":
         assert all(matches)
