@@ -30,6 +30,7 @@ from sb3_mqlc.baselines.double_dqn import DoubleDQN
 from sb3_mqlc.baselines.dqn import BGAP_DQN_KWARGS
 from sb3_mqlc.common.joint_actions import joint_tuple, n_joint_actions
 from sb3_mqlc.common.spaces import check_joint_spaces, flat_space
+from sb3_mqlc.common.validation import check_off_policy_kwargs
 
 BGAP_DUELING_ARCH: dict[str, list[int]] = {"base": [256, 128], "value": [128], "advantage": [128]}
 """B-GAP's dueling network: shared base, then the value and the advantage streams."""
@@ -168,6 +169,7 @@ def _joint_model_shape(model: D3QN) -> tuple[int, int]:
 def make_d3qn(joint_venv: VecEnv, seed: int = 0, verbose: int = 0, **overrides: Any) -> D3QN:
     """:class:`D3QN` with B-GAP's settings on the joint state of ``joint_venv`` (Discrete(5**N))."""
     kwargs = {**BGAP_DQN_KWARGS, **overrides}
+    check_off_policy_kwargs({**kwargs, "seed": seed, "verbose": verbose})  # ValueError / TypeError naming the field
     policy_kwargs = dict(kwargs.pop("policy_kwargs", {}))
     policy_kwargs.pop("net_arch", None)  # the dueling architecture replaces the plain MLP
     venv = JointActionVecEnv(joint_venv)
