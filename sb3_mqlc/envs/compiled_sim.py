@@ -11,8 +11,10 @@ policy step runs all its substeps as a few compiled phases over all vehicles:
 3. the steering controller's ``arcsin`` / ``tan`` / ``arctan`` chain and the kinematic slip angle
    with NumPy on the arrays of all vehicles;
 4. compiled :func:`_move`: the bicycle-model step, impacts, the closest lane, and a conservative
-   collision filter; the few pairs it cannot rule out go through highway-env's own
-   ``handle_collisions`` on the vehicle objects, in the stock pair order.
+   collision filter; the few pairs it cannot rule out go through :func:`_collide_all`
+   (highway-env's polygon test with NumPy's rounding, checked against highway-env's own
+   ``handle_collisions`` at first use; that one runs on the vehicle objects where they differ),
+   in the stock pair order.
 
 Why NumPy between the compiled phases: highway-env calls NumPy's ``tan``, ``arctan``, ``arcsin``
 and ``power``; on CPUs where NumPy dispatches them to its AVX-512 (SVML) loops they differ from

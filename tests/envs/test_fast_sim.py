@@ -1,4 +1,5 @@
-"""The fast simulation (sb3_mqlc.envs.fast_sim) reproduces the reference one bit for bit."""
+"""The fast (sb3_mqlc.envs.fast_sim) and compiled (sb3_mqlc.envs.compiled_sim) simulations reproduce the
+reference one (highway-env's own code) bit for bit."""
 
 from __future__ import annotations
 
