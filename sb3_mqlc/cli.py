@@ -14,12 +14,21 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import time
 from pathlib import Path
 
 import gymnasium as gym
 
-from sb3_mqlc.cli_options import add_common_options, add_option, model_file, non_negative_int, positive_int
+from sb3_mqlc.cli_options import (
+    add_checkpoint_option,
+    add_common_options,
+    add_option,
+    model_file,
+    non_negative_int,
+    positive_int,
+)
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
 from sb3_mqlc.envs import make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
@@ -33,13 +42,29 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
     config = spec.make_env_config(args.config)
     venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=args.seed, config=config)
-    model = spec.build(venv, args.seed, load_hyperparams(args.hyperparams))
+    hyperparams = load_hyperparams(args.hyperparams)
+    model = spec.build(venv, args.seed, hyperparams)
     start = time.time()
     n_agents = venv.action_space.nvec.size
-    model.learn(total_timesteps=spec.timesteps(args.timesteps, n_agents), progress_bar=args.progress_bar)
     out = Path(args.out)
+    checkpoints = out / CHECKPOINT_DIR
+    settings = {k: getattr(args, k) for k in ("algo", "scenario", "seed", "n_envs", "config", "timesteps")}
+    settings["hyperparams"] = hyperparams
+    resumed = resume_latest(model, checkpoints, settings) if args.checkpoint_every else None
+    if resumed is not None:
+        print(f"resuming from {resumed.path} ({resumed.num_timesteps} timesteps done)")
+    learn_with_checkpoints(
+        model,
+        spec.timesteps(args.timesteps, n_agents),
+        checkpoints,
+        spec.timesteps(args.checkpoint_every, n_agents) if args.checkpoint_every else None,
+        resumed=resumed,
+        settings=settings,
+        progress_bar=args.progress_bar,
+    )
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
+    shutil.rmtree(checkpoints, ignore_errors=True)  # the run is complete: a rerun trains anew
     print(f"trained {args.algo} for {args.timesteps} joint env steps in {time.time() - start:.0f} s -> {out}")
 
 
@@ -68,6 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_option(train, "--n-envs", type=positive_int, default=1, help="parallel joint envs (DummyVecEnv)")
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
     train.add_argument("--progress-bar", action="store_true")
+    add_checkpoint_option(train)
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")

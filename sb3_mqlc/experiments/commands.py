@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from sb3_mqlc.cli_options import (
+    add_checkpoint_option,
     add_common_options,
     add_option,
     finite_float,
@@ -69,6 +70,7 @@ def _add_budget_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-envs", type=positive_int, default=1, help="parallel joint envs per run (DummyVecEnv)")
     p.add_argument("--workers", type=positive_int, default=1, help="runs trained in parallel processes")
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
+    add_checkpoint_option(p)
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
@@ -101,7 +103,9 @@ def _seeds(args: argparse.Namespace) -> list[int]:
 def _run(runs: list, args: argparse.Namespace, title: str) -> None:
     from sb3_mqlc.experiments.runner import Experiment
 
-    exp = Experiment(runs, Path(args.out), title=title, command=_command_line()).run(workers=args.workers)
+    exp = Experiment(
+        runs, Path(args.out), title=title, command=_command_line(), checkpoint_every=args.checkpoint_every
+    ).run(workers=args.workers)
     print(exp.markdown())
     print(f"wrote {args.out}/table.md, episodes.csv, curves.csv, curves.png")
     if exp.failures:

@@ -87,14 +87,30 @@ class MQLCQNetwork(BasePolicy):
         (5^5 = 3125 outputs) the arbiter needs at most 32, and the full layer (6.5 MB of weights)
         costs more in memory traffic than the rest of the network.
         """
-        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
-        last = self.q_net[-1]
-        assert isinstance(last, nn.Linear)
+        hidden, last = self._hidden_and_output_layer(obs)
         rows, cols = mask.nonzero(as_tuple=True)
         values = (last.weight[cols] * hidden[rows]).sum(dim=-1) + last.bias[cols]
         out = th.full(mask.shape, -th.inf, dtype=values.dtype, device=values.device)
         out[rows, cols] = values
         return out
+
+    def forward_at(self, obs: PyTorchObs, index: th.Tensor) -> th.Tensor:
+        """``(B, 1)`` Q value of output ``index[b]`` for each sample: ``forward(obs).gather(1, index)``
+        with only those rows of the output layer (the loss needs one joint action of 5^N per sample).
+
+        :param obs: a batch of observations
+        :param index: ``(B,)`` or ``(B, 1)`` output indices
+        """
+        hidden, last = self._hidden_and_output_layer(obs)
+        index = index.reshape(-1)
+        return ((last.weight[index] * hidden).sum(dim=-1) + last.bias[index]).unsqueeze(1)
+
+    def _hidden_and_output_layer(self, obs: PyTorchObs) -> tuple[th.Tensor, nn.Linear]:
+        """The input of the output layer, and that layer (to read some of its rows only)."""
+        hidden = self.q_net[:-1](self.extract_features(obs, self.features_extractor))
+        last = self.q_net[-1]
+        assert isinstance(last, nn.Linear)
+        return hidden, last
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -390,12 +406,25 @@ class MQLCPolicy(IndividualQPolicy):
         self.global_q_target = self.make_global_q()
         self.global_q_target.load_state_dict(self.global_q.state_dict())
         self.global_q_target.set_training_mode(False)
-        self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
-            self.individual_q.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
-        self.global_optimizer = self.optimizer_class(  # type: ignore[call-arg]
-            self.global_q.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
+        self.optimizer = self._make_optimizer(self.individual_q, lr_schedule(1))
+        self.global_optimizer = self._make_optimizer(self.global_q, lr_schedule(1))
+
+    def _make_optimizer(self, net: nn.Module, lr: float) -> th.optim.Optimizer:
+        """``optimizer_class`` over ``net``'s parameters; Adam / AdamW use their fused kernel unless
+        ``optimizer_kwargs`` choose (``fused`` / ``foreach``).
+
+        The fused kernel computes the same update as the per-tensor loop (to float rounding) in one
+        call instead of ~10 small ops per parameter tensor: 0.8 ms instead of 1.9 ms per step for
+        the paper's networks on one core. Torch builds without a fused CPU kernel (< 2.4) raise at
+        construction; then the default implementation is used.
+        """
+        kwargs = dict(self.optimizer_kwargs)
+        if self.optimizer_class in (th.optim.Adam, th.optim.AdamW) and not {"fused", "foreach"} & set(kwargs):
+            try:
+                return self.optimizer_class(net.parameters(), lr=lr, fused=True, **kwargs)
+            except (RuntimeError, TypeError, ValueError):  # no fused kernel for this device / torch
+                pass
+        return self.optimizer_class(net.parameters(), lr=lr, **kwargs)  # type: ignore[call-arg]
 
     def make_global_q(self) -> MQLCQNetwork | JointActionQNetwork:
         """A fresh global network (its own extractor) over the joint ``(N, V, F)`` observation."""
@@ -425,7 +454,8 @@ class MQLCPolicy(IndividualQPolicy):
         net = self.global_q_target if target else self.global_q
         if isinstance(net, JointActionQNetwork):
             return net(obs, actions).unsqueeze(1)
-        return net(obs).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+        # only the output row of each joint action of the 5^N-wide head (the losses need one per sample)
+        return net.forward_at(obs, joint_index(actions, self.n_actions))
 
     def urgency(self, obs: th.Tensor) -> th.Tensor:
         """``(B, N)`` urgency (Eq. 14) of every agent."""

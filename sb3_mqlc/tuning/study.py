@@ -30,7 +30,7 @@ from collections.abc import Callable
 import optuna
 from optuna.trial import FrozenTrial, TrialState
 
-from sb3_mqlc.tuning.objective import VALIDATION_SEED_OFFSET, TuneObjective
+from sb3_mqlc.tuning.objective import VALIDATION_SEED_OFFSET, TuneObjective, requeue_interrupted_trials
 from sb3_mqlc.tuning.reports import (
     best_hyperparams,
     optuna_experimental_quiet,
@@ -149,6 +149,7 @@ __all__ = [
     "optimize",
     "optuna_experimental_quiet",
     "resolve_storage",
+    "requeue_interrupted_trials",
     "run_one_trial",
     "safe_storage_name",
     "save_plots",
