@@ -26,8 +26,9 @@ from highway_env.vehicle.kinematics import Vehicle
 from sb3_mqlc.common.validation import check_bool, check_choice, check_float, check_int, check_pair
 from sb3_mqlc.intent.weights import validate_intention
 
-SIMULATIONS = ("fast", "reference")
-"""``config["simulation"]``: bit-identical fast code paths, or highway-env's own (docs/performance.md)."""
+SIMULATIONS = ("compiled", "fast", "reference")
+"""``config["simulation"]``: the compiled core, the pure-Python fast paths (both bit-identical to
+highway-env), or highway-env's own code (docs/performance.md)."""
 
 MAX_CONTROLLED_VEHICLES = 30
 MAX_VEHICLES_COUNT = 200

@@ -12,22 +12,22 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 from highway_env import utils
+from highway_env.envs.common.action import DiscreteMetaAction, MultiAgentAction
 from highway_env.envs.highway_env import HighwayEnv
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.controller import ControlledVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
+from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.envs.behaviors import driver_mix
+from sb3_mqlc.envs.compiled_sim import CompiledRoad, compiled_available, warn_fallback
 from sb3_mqlc.envs.config import SIMULATIONS, check_joint_action, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.scenarios import scenario_config
 from sb3_mqlc.intent.weights import resolve_predictor
-
-N_ACTIONS = 5
-"""DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
@@ -66,7 +66,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "very_aggressive_share": 0.5,
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
-                "simulation": "fast",  # "fast" (sb3_mqlc.envs.fast_sim) | "reference" (stock code paths)
+                "simulation": "compiled",  # "compiled" (compiled_sim) | "fast" (fast_sim) | "reference" (stock)
                 "road_length": 10000.0,
                 "duration": 40,
                 "simulation_frequency": 15,
@@ -125,7 +125,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         network = RoadNetwork.straight_road_network(
             self.config["lanes_count"], length=self.config["road_length"], speed_limit=self.config["speed_limit"]
         )
-        road_class = FastRoad if self.config["simulation"] == "fast" else Road
+        road_class = {"compiled": CompiledRoad, "fast": FastRoad, "reference": Road}[self.simulation]
         self.road = road_class(
             network=network, np_random=self.np_random, record_history=self.config["show_trajectories"]
         )
@@ -137,7 +137,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         )
         drivers = [drivers[i] for i in self.np_random.permutation(len(drivers))]
         vehicle_class = self.action_type.vehicle_class
-        if self.config["simulation"] == "fast":  # same classes on bit-identical fast code paths
+        if self.simulation == "fast":  # same classes on bit-identical fast code paths
             drivers = [fast_variant(d) for d in drivers]
             vehicle_class = fast_vehicle_factory(vehicle_class)
         per_controlled = utils.near_split(self.config["vehicles_count"], num_bins=self.config["controlled_vehicles"])
@@ -160,6 +160,18 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 human.randomize_behavior()
                 self.road.vehicles.append(human)
 
+    @property
+    def simulation(self) -> str:
+        """The simulation that runs: ``config["simulation"]``, or ``"fast"`` where the compiled core
+        is unavailable on this machine (Numba missing or a primitive differing; a warning says so)."""
+        mode = self.config["simulation"]
+        if mode == "compiled":
+            ok, reason = compiled_available()
+            if not ok:
+                warn_fallback(reason)
+                return "fast"
+        return mode
+
     def _initial_speed(self) -> float:
         return float(self.np_random.uniform(*self.config["initial_speed_range"]))
 
@@ -167,21 +179,57 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         obs, info = super().reset(seed=seed, options=options)
         info["action"] = None  # highway-env puts an unseeded random sample here
+        self._hand_out()
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        joint = self._joint_action(action)
-        self.time += 1 / self.config["policy_frequency"]
-        self._simulate(joint)
-        obs = self.observation_type.observe()
-        agent_rewards = self.agent_rewards()
-        terminated = self._is_terminated()
-        truncated = self._is_truncated()
-        info = self._info(obs, joint)
-        info["agent_rewards"] = agent_rewards
-        if self.render_mode == "human":
-            self.render()
-        return obs, float(agent_rewards.sum()), terminated, truncated, info
+        """highway-env's ``AbstractEnv.step`` on the validated joint action (hooks below)."""
+        result = super().step(self._joint_action(action))
+        self._hand_out()
+        return result
+
+    def _hand_out(self) -> None:
+        """The vehicle objects may be read or edited now: the compiled core rereads them at the next step."""
+        if isinstance(self.road, CompiledRoad):
+            self.road.fresh = False
+
+    @property
+    def _arrays_fresh(self) -> bool:
+        return isinstance(self.road, CompiledRoad) and self.road.fresh
+
+    def _reset(self) -> None:
+        super()._reset()
+        self._agent_rewards: np.ndarray | None = None
+        if isinstance(self.road, CompiledRoad):
+            self.road.pack(self.controlled_vehicles)
+
+    def _simulate(self, action: Any = None) -> None:
+        """``AbstractEnv._simulate``: meta-actions at the first frame of a policy step, then the substeps."""
+        if not isinstance(self.road, CompiledRoad):
+            return super()._simulate(action)
+        if not self.road.fresh:
+            self.road.refresh()
+        frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
+        dt = 1 / self.config["simulation_frequency"]
+        rendering = self.viewer is not None and bool(getattr(self, "enable_auto_render", False))
+
+        def after_frame(frame: int) -> None:
+            if frame < frames - 1:  # the last frame is rendered through env.render() as usual
+                self._automatic_rendering()
+
+        first = (-self.steps) % frames  # frames until the next policy-step boundary
+        if first:
+            self.road.simulate(first, dt, after_frame if rendering else None)
+        if action is not None and not self.config["manual_control"]:
+            agents = getattr(self.action_type, "agents_action_types", [])
+            if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
+                self.road.meta_actions([agent.actions[int(a)] for agent, a in zip(agents, action)])
+            else:
+                self.action_type.act(action)
+                self.road.pull_targets()
+        self.road.simulate(frames - first, dt, after_frame if rendering else None)
+        self.steps += frames
+        self.enable_auto_render = False
 
     def _joint_action(self, action: Any) -> tuple[int, ...]:
         return check_joint_action(action, self.config["controlled_vehicles"], N_ACTIONS)
@@ -207,7 +255,14 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def agent_rewards(self) -> np.ndarray:
         """``(N,)`` reward r_i of every controlled vehicle; the step reward is their sum."""
+        if self._arrays_fresh:
+            return self.road.rewards(self.config)[0][0]
         return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
+
+    def _reward(self, action: Any) -> float:
+        """The step reward: the sum of the agents' rewards (kept for ``info["agent_rewards"]``)."""
+        rewards = self._agent_rewards = self.agent_rewards()
+        return float(rewards.sum())
 
     def _is_terminated(self) -> bool:
         """The episode ends when any controlled vehicle crashes (or leaves the road, if configured)."""
@@ -216,15 +271,21 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""
+        agents = self.action_type.agents_action_types
+        if self._arrays_fresh and all(type(a) is DiscreteMetaAction for a in agents):
+            return self.road.masks(agents[0].lateral, agents[0].longitudinal)[0]
         mask = np.zeros((len(self.controlled_vehicles), N_ACTIONS), dtype=bool)
         for i, agent_action in enumerate(self.action_type.agents_action_types):
             mask[i, agent_action.get_available_actions()] = True
         return mask
 
     def _info(self, obs: np.ndarray, action: Any = None) -> dict:
-        return {
+        info = {
             "speeds": np.array([v.speed for v in self.controlled_vehicles], dtype=np.float64),
             "crashed": np.array([v.crashed for v in self.controlled_vehicles], dtype=bool),
             "action_mask": self.action_mask(),
             "action": action,
         }
+        if getattr(self, "_agent_rewards", None) is not None:  # after _reward, as in intersection_env
+            info["agent_rewards"], self._agent_rewards = self._agent_rewards, None
+        return info
