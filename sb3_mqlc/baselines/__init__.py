@@ -2,9 +2,11 @@
 
 Random (:class:`RandomAgent`), DQN (:func:`make_dqn`), Double DQN (:class:`DoubleDQN`), D3QN
 (:class:`D3QN`, dueling Double DQN on the joint state), DDPG (:class:`ArgmaxDDPG`, argmax adapter),
-DDPG-MBE (:class:`DDPGMBE`, model-based value expansion). QCOMBO and MQLC live in :mod:`sb3_mqlc.mqlc`.
+DDPG-MBE (:class:`DDPGMBE`, model-based value expansion); constant reference policies
+(:class:`ConstantAgent`). QCOMBO and MQLC live in :mod:`sb3_mqlc.mqlc`.
 """
 
+from sb3_mqlc.baselines.constant_agent import META_ACTIONS, ConstantAgent
 from sb3_mqlc.baselines.d3qn import (
     BGAP_DUELING_ARCH,
     D3QN,
@@ -22,11 +24,13 @@ from sb3_mqlc.baselines.random_agent import RandomAgent
 __all__ = [
     "BGAP_DQN_KWARGS",
     "BGAP_DUELING_ARCH",
+    "META_ACTIONS",
     "D3QN",
     "DDPGMBE",
     "DDPG_KWARGS",
     "ArgmaxActionVecEnv",
     "ArgmaxDDPG",
+    "ConstantAgent",
     "DoubleDQN",
     "DuelingDQNPolicy",
     "DuelingQNetwork",

@@ -22,7 +22,7 @@ from sb3_mqlc.envs.behaviors import driver_mix
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
-from sb3_mqlc.envs.scenarios import scenario_config
+from sb3_mqlc.envs.presets import PRESETS, resolve_config
 from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
 
 N_ACTIONS = 5
@@ -36,14 +36,15 @@ class MultiAgentHighwayEnv(HighwayEnv):
     """Multi-agent highway with per-agent rewards and an any-crash end.
 
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"`` (Table 4 of the paper)
-    :param config: overrides of :meth:`default_config`; unknown keys raise ``ValueError``
+    :param config: overrides of :meth:`default_config`; unknown keys raise ``ValueError``;
+        ``"preset"`` (``"default"`` | ``"paper"``, :mod:`sb3_mqlc.envs.presets`) is expanded first
     :param render_mode: ``None`` or ``"rgb_array"`` (headless) or ``"human"``
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
     def __init__(self, scenario: str = "normal", config: dict | None = None, render_mode: str | None = None) -> None:
-        merged = {**scenario_config(scenario), **(config or {})}
+        merged = resolve_config(scenario, config)
         self.validate_config(merged)
         self.scenario = scenario
         super().__init__(config=merged, render_mode=render_mode)
@@ -53,6 +54,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         config = super().default_config()
         config.update(
             {
+                "preset": "default",  # sb3_mqlc.envs.presets: "default" | "paper", expanded in __init__
                 "controlled_vehicles": 3,
                 "vehicles_count": 15,
                 "lanes_count": 6,
@@ -107,6 +109,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 f"{full['simulation_frequency']} and {full['policy_frequency']}"
             )
         validate_intention(full["intention"])
+        if full["preset"] not in PRESETS:
+            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {full['preset']!r}")
         if full["simulation"] not in SIMULATIONS:
             raise ValueError(f"simulation must be one of {list(SIMULATIONS)}, got {full['simulation']!r}")
 

@@ -7,6 +7,7 @@ module imports no algorithm package.
 | name | row of the paper | model | view of the env |
 |---|---|---|---|
 | ``random`` | Random | :class:`~sb3_mqlc.baselines.RandomAgent` | joint |
+| ``const-left`` ... ``const-slower`` | reference: all agents one meta-action | :class:`~sb3_mqlc.baselines.ConstantAgent` | joint |
 | ``ddpg`` | DDPG | :class:`~sb3_mqlc.baselines.ArgmaxDDPG` | per agent, argmax of a 5-vector |
 | ``ddpg-mbe`` | DDPG-MBE | :class:`~sb3_mqlc.baselines.DDPGMBE` (value expansion, H = 2) | as DDPG |
 | ``dqn`` | DQN | SB3 ``DQN`` | per agent (AgentVecEnv) |
@@ -73,6 +74,23 @@ def _random_spec() -> AlgoSpec:
     )
 
 
+def _constant_spec(action: int) -> Callable[[], AlgoSpec]:
+    """A lazy spec of the constant policy "every agent always ``action``" (nothing to train)."""
+
+    def factory() -> AlgoSpec:
+        from sb3_mqlc.baselines.constant_agent import META_ACTIONS, ConstantAgent
+
+        return AlgoSpec(
+            lambda venv, seed, hp: ConstantAgent.from_env(venv, action),
+            False,
+            ConstantAgent,
+            trainable=False,
+            label=f"all {META_ACTIONS[action]}",
+        )
+
+    return factory
+
+
 def _dqn_spec() -> AlgoSpec:
     from stable_baselines3 import DQN
 
@@ -127,6 +145,12 @@ def _mqlc_family(
 
 ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "random": _random_spec,
+    # reference rows: every agent always the same meta-action (0 LANE_LEFT ... 4 SLOWER)
+    "const-left": _constant_spec(0),
+    "const-idle": _constant_spec(1),
+    "const-right": _constant_spec(2),
+    "const-faster": _constant_spec(3),
+    "const-slower": _constant_spec(4),
     "ddpg": _ddpg_spec,
     "ddpg-mbe": _ddpg_mbe_spec,
     "dqn": _dqn_spec,
@@ -147,6 +171,9 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
 
 COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
 """Table 5's rows."""
+
+CONSTANT_ALGOS = ("const-left", "const-idle", "const-right", "const-faster", "const-slower")
+"""The five constant reference policies (no training)."""
 
 ABLATION_ALGOS = ("mqlc", "mqlc-no-intention", "mqlc-no-graph", "mqlc-no-global", "mqlc-no-priority")
 """Table 8's rows."""

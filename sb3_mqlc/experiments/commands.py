@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from sb3_mqlc.envs import SCENARIOS
+from sb3_mqlc.envs.presets import PRESETS
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
 
 PREDICTOR_LABELS = {
@@ -50,6 +51,11 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     p.add_argument("--n-envs", type=int, default=1, help="parallel joint envs per run (DummyVecEnv)")
     p.add_argument("--workers", type=int, default=1, help="runs trained in parallel processes")
     p.add_argument("--config", help='JSON of env config overrides, e.g. \'{"simulation": "fast"}\'')
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help='traffic preset (sb3_mqlc.envs.presets), the same as --config \'{"preset": ...}\'',
+    )
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")
 
@@ -62,8 +68,18 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
         "n_envs": args.n_envs,
         "eval_points": args.eval_points,
         "curve_episodes": args.curve_episodes,
-        "config": json.loads(args.config) if args.config else {},
+        "config": _config(args),
     }
+
+
+def _config(args: argparse.Namespace) -> dict[str, Any]:
+    """``--config`` with ``--preset`` in it (``ValueError`` if the two name different presets)."""
+    config = json.loads(args.config) if args.config else {}
+    if args.preset is not None:
+        if config.get("preset", args.preset) != args.preset:
+            raise ValueError(f"--preset {args.preset!r} contradicts --config's preset {config['preset']!r}")
+        config["preset"] = args.preset
+    return config
 
 
 def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:

@@ -1,0 +1,74 @@
+"""Traffic presets: ``config={"preset": "paper"}`` builds the traffic the authors' code builds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sb3_mqlc.envs import SCENARIOS, AggressiveVehicle, MultiAgentHighwayEnv, VeryAggressiveVehicle
+from sb3_mqlc.envs.presets import PRESETS, preset_config, resolve_config
+
+
+def _humans(env: MultiAgentHighwayEnv) -> list:
+    return [v for v in env.road.vehicles if v not in env.controlled_vehicles]
+
+
+def _spacing_ratios(env: MultiAgentHighwayEnv) -> list[float]:
+    """Each human's offset from the farthest vehicle placed before it, over highway-env's default offset.
+
+    highway-env's ``Vehicle.create_random`` puts a vehicle ``spacing * (12 + speed) *
+    exp(-5/40 * lanes) * U(0.9, 1.1)`` ahead of the farthest one placed so far; vehicles are in
+    ``road.vehicles`` in placement order and have not moved after ``reset``.
+    """
+    lanes = env.config["lanes_count"]
+    ratios, placed = [], []
+    for vehicle in env.road.vehicles:
+        if placed and vehicle not in env.controlled_vehicles:
+            default_offset = (12 + vehicle.speed) * np.exp(-5 / 40 * lanes)
+            ratios.append((vehicle.position[0] - max(placed)) / default_offset)
+        placed.append(vehicle.position[0])
+    return ratios
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
+def test_paper_preset_builds_its_counts_types_spacing_and_speed_limit(scenario):
+    env = MultiAgentHighwayEnv(scenario=scenario, config={"preset": "paper", "duration": 2})
+    env.reset(seed=5)
+    expected = PRESETS["paper"][scenario]
+    n = SCENARIOS[scenario]["controlled_vehicles"]
+    humans = _humans(env)
+    assert len(env.controlled_vehicles) == n and len(humans) == expected["vehicles_count"]
+    # every human driver aggressive, half of them (rounded) very aggressive
+    very = sum(isinstance(h, VeryAggressiveVehicle) for h in humans)
+    assert all(isinstance(h, AggressiveVehicle) for h in humans)
+    assert very == round(len(humans) * 0.5)
+    # half of highway-env's spacing (the fork's 0.5 / vehicles_density with density 1)
+    ratios = _spacing_ratios(env)
+    assert len(ratios) == len(humans) and min(ratios) >= 0.5 * 0.9 - 1e-9 and max(ratios) <= 0.5 * 1.1 + 1e-9
+    assert {lane.speed_limit for lane in env.road.network.lanes_list()} == {30.0}
+
+
+def test_default_preset_is_todays_traffic():
+    default = MultiAgentHighwayEnv(scenario="normal", config={"duration": 2})
+    named = MultiAgentHighwayEnv(scenario="normal", config={"preset": "default", "duration": 2})
+    assert default.config == named.config and default.config["preset"] == "default"
+    default.reset(seed=1)
+    humans = _humans(default)
+    assert len(humans) == 15 and sum(isinstance(h, AggressiveVehicle) for h in humans) == round(15 * 0.5)
+    ratios = _spacing_ratios(default)
+    assert min(ratios) >= 0.9 - 1e-9 and max(ratios) <= 1.1 + 1e-9
+
+
+def test_user_config_wins_over_the_preset():
+    config = resolve_config("normal", {"preset": "paper", "vehicles_count": 7, "speed_limit": None})
+    assert config["vehicles_count"] == 7 and config["speed_limit"] is None
+    assert config["aggressive_ratio"] == 1.0 and config["controlled_vehicles"] == 3
+
+
+def test_unknown_preset_is_a_clear_error():
+    with pytest.raises(ValueError, match=r"preset must be one of \['default', 'paper'\], got 'papr'"):
+        MultiAgentHighwayEnv(scenario="normal", config={"preset": "papr"})
+    with pytest.raises(ValueError, match="preset"):
+        MultiAgentHighwayEnv.validate_config({"preset": 3})
+    with pytest.raises(ValueError, match="no scenario 'foggy'"):
+        preset_config("paper", "foggy")
