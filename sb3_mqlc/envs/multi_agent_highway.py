@@ -37,7 +37,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"`` (Table 4 of the paper)
     :param config: overrides of :meth:`default_config`; unknown keys raise ``ValueError``;
-        ``"preset"`` (``"default"`` | ``"paper"``, :mod:`sb3_mqlc.envs.presets`) is expanded first
+        ``"preset"`` (``"default"``, ``"paper"``, ``"paper-literal"``: :mod:`sb3_mqlc.envs.presets`)
+        is expanded first
     :param render_mode: ``None`` or ``"rgb_array"`` (headless) or ``"human"``
     """
 
@@ -54,7 +55,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         config = super().default_config()
         config.update(
             {
-                "preset": "default",  # sb3_mqlc.envs.presets: "default" | "paper", expanded in __init__
+                "preset": "default",  # sb3_mqlc.envs.presets: "default" | "paper" | "paper-literal"
                 "controlled_vehicles": 3,
                 "vehicles_count": 15,
                 "lanes_count": 6,

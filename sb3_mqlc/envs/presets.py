@@ -14,11 +14,17 @@ highway-env 1.1), read from its ``HighwayEnv._create_vehicles`` and ``_create_ro
 - the road has ``speed_limit = 30`` (highway-env's IDM caps desired speeds at it, so aggressive
   drivers drive at most 30 m/s instead of B-GAP's 35-40).
 
-How many drivers per controlled vehicle the authors ran cannot be read from the code (their
-``README`` says the counts and ratio were edited by hand in the installed package); the counts
-below are the literal reading ``controlled_vehicles * table_4_humans`` where it reproduces the
-paper's Random row and otherwise the one measured closest to it (docs/results.md, section
-"Calibration"). The preset is applied under the user's own ``config``: any key given there wins.
+How many drivers per controlled vehicle the authors ran cannot be read from the code (their notes
+say the counts and the ratio were edited by hand in the installed package), so there are two
+presets that differ only in ``vehicles_count``:
+
+- ``"paper"``: the paper's Table 4 totals (8, 15, 30 human drivers), i.e. the fork run with
+  ``vehicles_count = humans / controlled``;
+- ``"paper-literal"``: the fork read literally with ``vehicles_count`` = Table 4's count, which
+  puts ``controlled * humans`` drivers on the road (16, 45, 150).
+
+docs/results.md ("Calibration") measures both against the paper's Random row. A preset is applied
+under the user's own ``config``: any key given there wins.
 """
 
 from __future__ import annotations
@@ -37,9 +43,14 @@ _PAPER_COMMON: dict[str, Any] = {
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
     "default": {name: {} for name in SCENARIOS},
     "paper": {
+        "sparse": {**_PAPER_COMMON, "vehicles_count": 8},
+        "normal": {**_PAPER_COMMON, "vehicles_count": 15},
+        "dense": {**_PAPER_COMMON, "vehicles_count": 30},
+    },
+    "paper-literal": {
         "sparse": {**_PAPER_COMMON, "vehicles_count": 16},
         "normal": {**_PAPER_COMMON, "vehicles_count": 45},
-        "dense": {**_PAPER_COMMON, "vehicles_count": 30},
+        "dense": {**_PAPER_COMMON, "vehicles_count": 150},
     },
 }
 """Config overrides per preset and scenario (on top of :data:`~sb3_mqlc.envs.scenarios.SCENARIOS`)."""

@@ -7,7 +7,7 @@ module imports no algorithm package.
 | name | row of the paper | model | view of the env |
 |---|---|---|---|
 | ``random`` | Random | :class:`~sb3_mqlc.baselines.RandomAgent` | joint |
-| ``const-left`` ... ``const-slower`` | reference: all agents one meta-action | :class:`~sb3_mqlc.baselines.ConstantAgent` | joint |
+| ``const-idle``, ... | all agents one action | :class:`~sb3_mqlc.baselines.ConstantAgent` | joint |
 | ``ddpg`` | DDPG | :class:`~sb3_mqlc.baselines.ArgmaxDDPG` | per agent, argmax of a 5-vector |
 | ``ddpg-mbe`` | DDPG-MBE | :class:`~sb3_mqlc.baselines.DDPGMBE` (value expansion, H = 2) | as DDPG |
 | ``dqn`` | DQN | SB3 ``DQN`` | per agent (AgentVecEnv) |

@@ -54,7 +54,7 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     p.add_argument(
         "--preset",
         choices=sorted(PRESETS),
-        help='traffic preset (sb3_mqlc.envs.presets), the same as --config \'{"preset": ...}\'',
+        help="traffic preset (sb3_mqlc.envs.presets), the same as --config '{\"preset\": ...}'",
     )
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")

@@ -8,23 +8,18 @@ deterministic policy on fixed evaluation seeds disjoint from the training seeds
 
 Each run writes ``OUT/runs/<row>/seed<k>/result.json`` when it finishes; a run whose result file
 exists (with the same settings) is not redone, so an interrupted experiment resumes where it
-stopped and several ``--workers`` processes share the list of runs. After all runs, the
-experiment folder gets:
-
-- ``episodes.csv``: every final evaluation episode (row, algo, training seed, episode seed,
-  length, speed, reward, crashed);
-- ``curves.csv``: every periodic evaluation (row, seed, joint step, mean length / speed / reward);
-- ``table.md``: Table 5's layout, Length / Speed / Reward as mean and 95 % CI over training seeds
-  (Student t on the per-seed means), the command and settings above it;
-- ``curves.png``: mean reward over the training seeds with a min-max band, one line per row; every
-  point of every curve is evaluated on the same ``curve_episodes`` fixed seeds (1 500 000, ...).
+stopped and several ``--workers`` processes share the list of runs. Runs are dispatched by a
+backend (:mod:`sb3_mqlc.experiments.backends`): local processes by default. After all runs, the
+experiment folder gets ``episodes.csv``, ``curves.csv``, ``table.md``, ``stats.json``,
+``stats.md`` (:mod:`sb3_mqlc.experiments.report`, statistics from
+:mod:`sb3_mqlc.experiments.stats`) and ``curves.png``: mean reward over the training seeds with a
+min-max band, one line per row; every point of every curve is evaluated on the same
+``curve_episodes`` fixed seeds (1 500 000, ...).
 """
 
 from __future__ import annotations
 
-import csv
 import json
-import math
 import os
 import re
 import sys
@@ -41,6 +36,24 @@ import numpy as np
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
+from sb3_mqlc.experiments.report import combined_table as _combined_table
+from sb3_mqlc.experiments.report import markdown_table, seed_means, write_curves_csv, write_episodes_csv, write_report
+from sb3_mqlc.experiments.stats import format_ci, mean_ci
+
+__all__ = [
+    "Experiment",
+    "RunSpec",
+    "combined_table",
+    "comparison",
+    "format_ci",
+    "load_experiment",
+    "load_result",
+    "mean_ci",
+    "run_one",
+    "seed_means",
+    "write_curves_csv",
+    "write_episodes_csv",
+]
 
 CURVE_SEED_OFFSET = EVAL_SEED_OFFSET + 500_000
 """Seeds of the periodic (training-curve) evaluations: disjoint from training and final seeds."""
@@ -325,9 +338,8 @@ class Experiment:
     def write_outputs(self) -> None:
         from sb3_mqlc.experiments.plots import plot_curves
 
-        write_episodes_csv(self.results, self.out / "episodes.csv")
-        write_curves_csv(self.results, self.out / "curves.csv")
-        (self.out / "table.md").write_text(self.markdown())
+        failed = [spec.row for spec in self.failures]
+        write_report(self.results, self.rows(), self.out, failed, self.title, self.command, self.runs)
         curves = {
             row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]] for row in self.rows()
         }
@@ -341,119 +353,9 @@ class Experiment:
             plot_curves(curves, self.out / "curves.png", title=self.title, finals=finals)
 
     def markdown(self) -> str:
-        """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds."""
-        lines = [f"### {self.title}", ""]
-        if self.command:
-            lines += ["```", self.command, "```", ""]
-        specs = list(self.results) or self.runs
-        if specs:
-            s = specs[0]
-            lines += [
-                f"Scenario `{s.scenario}`, budget {s.joint_steps} joint env steps per run, "
-                f"{s.eval_episodes} final evaluation episodes per seed (seeds {EVAL_SEED_OFFSET}+, deterministic "
-                f"policy, every episode counted); mean ± 95 % CI over training seeds (t-interval on the "
-                "per-seed means).",
-                "",
-            ]
-        lines += [
-            "| Method | Length | Speed | Reward | seeds | crash rate | train time / run |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for row in self.rows():
-            results = [r for s, r in self.results.items() if s.row == row]
-            if not results:
-                failed = any(s.row == row for s in self.failures)
-                lines.append(f"| {row} | {'failed' if failed else 'not run'} | | | 0 | | |")
-                continue
-            cells = [format_ci(seed_means(results, metric)) for metric in ("length", "speed", "reward")]
-            crash = np.mean([e["crashed"] for r in results for e in r["episodes"]])
-            minutes = np.mean([r["train_seconds"] for r in results]) / 60
-            lines.append(f"| {row} | {' | '.join(cells)} | {len(results)} | {crash:.2f} | {minutes:.1f} min |")
-        return "\n".join(lines) + "\n"
-
-
-def seed_means(results: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
-    """Per training seed, the mean of ``metric`` over its final evaluation episodes."""
-    return np.array([np.mean([e[metric] for e in r["episodes"]]) for r in results], dtype=np.float64)
-
-
-_T975 = {
-    1: 12.706,
-    2: 4.303,
-    3: 3.182,
-    4: 2.776,
-    5: 2.571,
-    6: 2.447,
-    7: 2.365,
-    8: 2.306,
-    9: 2.262,
-    10: 2.228,
-    12: 2.179,
-    15: 2.131,
-    20: 2.086,
-    30: 2.042,
-}
-
-
-def t_quantile(df: int) -> float:
-    """Student t 0.975 quantile (table; the next smaller tabulated df, 1.96 beyond 30)."""
-    if df > 30:
-        return 1.96
-    return _T975[max(k for k in _T975 if k <= df)]
-
-
-def mean_ci(values: Sequence[float]) -> tuple[float, float]:
-    """(mean, half-width of the 95 % t-interval); the half-width is nan for a single value."""
-    values = np.asarray(values, dtype=np.float64)
-    if values.size < 2:
-        return float(values.mean()), float("nan")
-    return float(values.mean()), float(t_quantile(values.size - 1) * values.std(ddof=1) / math.sqrt(values.size))
-
-
-def format_ci(values: Sequence[float]) -> str:
-    mean, half = mean_ci(values)
-    return f"{mean:.2f}" if math.isnan(half) else f"{mean:.2f} ± {half:.2f}"
-
-
-def write_episodes_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(
-            ["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward", "crashed"]
-        )
-        for spec, result in results.items():
-            for e in result["episodes"]:
-                writer.writerow(
-                    [
-                        spec.row,
-                        spec.algo,
-                        spec.scenario,
-                        spec.seed,
-                        e["seed"],
-                        e["length"],
-                        f"{e['speed']:.4f}",
-                        f"{e['reward']:.4f}",
-                        int(e["crashed"]),
-                    ]
-                )
-
-
-def write_curves_csv(results: dict[RunSpec, dict[str, Any]], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["row", "train_seed", "joint_steps", "length", "speed", "reward"])
-        for spec, result in results.items():
-            for p in result["curve"]:
-                writer.writerow(
-                    [
-                        spec.row,
-                        spec.seed,
-                        p["joint_steps"],
-                        f"{p['length']:.3f}",
-                        f"{p['speed']:.3f}",
-                        f"{p['reward']:.3f}",
-                    ]
-                )
+        """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds, IQM, P(MQLC >)."""
+        failed = [spec.row for spec in self.failures]
+        return markdown_table(self.results, self.rows(), failed, self.title, self.command, self.runs)
 
 
 def comparison(
@@ -504,16 +406,10 @@ def combined_table(folders: Sequence[str | Path], rows: Sequence[str] | None = N
     found = sorted({(rank.get(s.algo, len(rank)), s.row) for _, results in experiments for s in results})
     order: list[str] = list(rows or [])
     order += [row for _, row in found if row not in order]
-    names = []
+    named = []
     for folder, results in experiments:
         specs = list(results)
-        names.append(f"{specs[0].scenario} ({specs[0].joint_steps} steps)" if specs else folder.name)
-    head = "| Method | " + " | ".join(f"{n}: Length | Speed | Reward" for n in names) + " |"
-    lines = [head, "|---|" + "---|---|---|" * len(experiments)]
-    for row in order:
-        cells = []
-        for _, results in experiments:
-            rs = [r for s, r in results.items() if s.row == row]
-            cells += [format_ci(seed_means(rs, m)) if rs else "—" for m in ("length", "speed", "reward")]
-        lines.append(f"| {row} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        name = f"{specs[0].scenario} ({specs[0].joint_steps} steps)" if specs else folder.name
+        preset = specs[0].config.get("preset", "default") if specs else "default"
+        named.append((name if preset == "default" else f"{name}, preset {preset}", results))
+    return _combined_table(named, order)

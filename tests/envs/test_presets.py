@@ -30,14 +30,17 @@ def _spacing_ratios(env: MultiAgentHighwayEnv) -> list[float]:
     return ratios
 
 
+@pytest.mark.parametrize("preset", ["paper", "paper-literal"])
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-def test_paper_preset_builds_its_counts_types_spacing_and_speed_limit(scenario):
-    env = MultiAgentHighwayEnv(scenario=scenario, config={"preset": "paper", "duration": 2})
+def test_paper_presets_build_their_counts_types_spacing_and_speed_limit(scenario, preset):
+    env = MultiAgentHighwayEnv(scenario=scenario, config={"preset": preset, "duration": 2})
     env.reset(seed=5)
-    expected = PRESETS["paper"][scenario]
+    expected = PRESETS[preset][scenario]
     n = SCENARIOS[scenario]["controlled_vehicles"]
     humans = _humans(env)
     assert len(env.controlled_vehicles) == n and len(humans) == expected["vehicles_count"]
+    table_4 = SCENARIOS[scenario]["vehicles_count"]  # the paper's count of human drivers
+    assert len(humans) == (table_4 if preset == "paper" else n * table_4)
     # every human driver aggressive, half of them (rounded) very aggressive
     very = sum(isinstance(h, VeryAggressiveVehicle) for h in humans)
     assert all(isinstance(h, AggressiveVehicle) for h in humans)
@@ -66,7 +69,7 @@ def test_user_config_wins_over_the_preset():
 
 
 def test_unknown_preset_is_a_clear_error():
-    with pytest.raises(ValueError, match=r"preset must be one of \['default', 'paper'\], got 'papr'"):
+    with pytest.raises(ValueError, match=r"preset must be one of \['default', 'paper', 'paper-literal'\], got 'papr'"):
         MultiAgentHighwayEnv(scenario="normal", config={"preset": "papr"})
     with pytest.raises(ValueError, match="preset"):
         MultiAgentHighwayEnv.validate_config({"preset": 3})

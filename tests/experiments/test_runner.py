@@ -62,9 +62,10 @@ def test_failed_run_is_reported_and_others_finish(tmp_path):
 
 
 def test_confidence_interval_is_the_t_interval():
-    mean, half = mean_ci([1.0, 2.0, 3.0])
+    mean, half = mean_ci([1.0, 2.0, 3.0])  # re-exported from sb3_mqlc.experiments.stats
     assert mean == pytest.approx(2.0)
-    assert half == pytest.approx(4.303 * 1.0 / np.sqrt(3))
+    # t_{0.975, df=2} in closed form: (2p - 1) / sqrt(2 p (1 - p)) = 4.3027
+    assert half == pytest.approx(0.95 / np.sqrt(2 * 0.975 * 0.025) / np.sqrt(3))
     assert format_ci([5.0]) == "5.00"
 
 

@@ -1,0 +1,239 @@
+"""What an experiment folder gets after its runs: CSVs, Table 5's layout, the statistics files.
+
+Functions of finished results (``{spec: result}``, ``spec`` a
+:class:`~sb3_mqlc.experiments.runner.RunSpec`, ``result`` its ``result.json``); the runner calls
+:func:`write_report`. Files, all under the experiment's ``--out``:
+
+- ``episodes.csv``: every final evaluation episode (row, algo, scenario, training seed, episode
+  seed, length, speed, reward, crashed);
+- ``curves.csv``: every periodic evaluation (row, seed, joint step, mean length / speed / reward);
+- ``table.md``: Length / Speed / Reward as mean ± 95 % t-interval over training seeds, then the
+  reward's interquartile mean with its stratified-bootstrap 95 % CI and, where an MQLC row is
+  present, the probability that a random MQLC run scores a higher reward than a random run of
+  the row (:mod:`sb3_mqlc.experiments.stats`);
+- ``stats.json`` / ``stats.md``: the same statistics for Length, Speed and Reward, per row.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
+from sb3_mqlc.experiments.stats import (
+    format_ci,
+    format_interval,
+    iqm_ci,
+    mean_ci,
+    probability_of_improvement_ci,
+)
+
+METRICS = ("length", "speed", "reward")
+REFERENCE_ROW = "MQLC"
+"""The row the probability of improvement is computed for (MQLC over each other row)."""
+
+Results = Mapping[Any, dict[str, Any]]
+"""Finished runs: ``{RunSpec: result}``."""
+
+
+def seed_means(results: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
+    """Per training seed, the mean of ``metric`` over its final evaluation episodes."""
+    return np.array([np.mean([e[metric] for e in r["episodes"]]) for r in results], dtype=np.float64)
+
+
+def row_results(results: Results, row: str) -> list[dict[str, Any]]:
+    """The results of one row, in training-seed order."""
+    return [r for s, r in sorted(results.items(), key=lambda item: item[0].seed) if s.row == row]
+
+
+def row_stats(results: Results, rows: Sequence[str], reference: str = REFERENCE_ROW, seed: int = 0) -> dict:
+    """Per row and metric: seeds, mean, t half-width, IQM and its CI, P(reference > row) and its CI."""
+    out: dict[str, Any] = {}
+    ref = row_results(results, reference)
+    for row in rows:
+        rs = row_results(results, row)
+        if not rs:
+            continue
+        entry: dict[str, Any] = {"seeds": len(rs), "train_seeds": [s.seed for s in results if s.row == row]}
+        for metric in METRICS:
+            scores = seed_means(rs, metric)
+            mean, half = mean_ci(scores)
+            value, low, high = iqm_ci(scores, seed=seed)
+            entry[metric] = {"per_seed": scores.tolist(), "mean": mean, "t_half_width": half}
+            entry[metric]["iqm"] = {"value": value, "low": low, "high": high}
+            if ref and row != reference:
+                p, p_low, p_high = probability_of_improvement_ci(seed_means(ref, metric), scores, seed=seed)
+                entry[metric][f"p_{reference.lower()}_better"] = {"value": p, "low": p_low, "high": p_high}
+        out[row] = entry
+    return out
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def _interval(entry: dict[str, Any]) -> str:
+    low = math.nan if entry["low"] is None else entry["low"]
+    return format_interval(entry["value"], low, entry["high"] if entry["high"] is not None else math.nan)
+
+
+def header_lines(title: str, command: str, specs: Sequence[Any], reference: str | None = None) -> list[str]:
+    """The title, the command and a sentence on the protocol (and on P(reference >) if given)."""
+    lines = [f"### {title}", ""]
+    if command:
+        lines += ["```", command, "```", ""]
+    if specs:
+        s = specs[0]
+        preset = s.config.get("preset", "default")
+        lines += [
+            f"Scenario `{s.scenario}` (traffic preset `{preset}`), budget {s.joint_steps} joint env steps per run, "
+            f"{s.eval_episodes} final evaluation episodes per seed (seeds {EVAL_SEED_OFFSET}+, deterministic "
+            f"policy, every episode counted); mean ± 95 % CI over training seeds (t-interval on the "
+            "per-seed means); IQM: interquartile mean of the per-seed mean rewards with a stratified "
+            "bootstrap 95 % CI"
+            + (
+                f"; P({reference} >): probability that a random {reference} run has a higher mean reward "
+                "than a random run of the row, with its bootstrap 95 % CI."
+                if reference
+                else "."
+            ),
+            "",
+        ]
+    return lines
+
+
+def markdown_table(
+    results: Results,
+    rows: Sequence[str],
+    failed_rows: Sequence[str] = (),
+    title: str = "Comparison",
+    command: str = "",
+    specs: Sequence[Any] = (),
+    reference: str = REFERENCE_ROW,
+) -> str:
+    """Table 5's layout with the statistics of :func:`row_stats` for the reward."""
+    with_poi = bool(row_results(results, reference))
+    lines = header_lines(title, command, list(results) or list(specs), reference if with_poi else None)
+    stats = row_stats(results, rows, reference)
+    head = "| Method | Length | Speed | Reward | Reward IQM [95 % CI] |"
+    head += f" P({reference} >) [95 % CI] |" if with_poi else ""
+    lines += [head + " seeds | crash rate | train time / run |", "|---" * (head.count("|") + 2) + "|"]
+    for row in rows:
+        rs = row_results(results, row)
+        if not rs:
+            status = "failed" if row in failed_rows else "not run"
+            lines.append(f"| {row} | {status} |" + " |" * (3 + with_poi) + " 0 | | |")
+            continue
+        cells = [format_ci(seed_means(rs, metric)) for metric in METRICS]
+        cells.append(_interval(_json_safe(stats[row]["reward"]["iqm"])))
+        if with_poi:
+            poi = stats[row]["reward"].get(f"p_{reference.lower()}_better")
+            cells.append("—" if poi is None else _interval(_json_safe(poi)))
+        crash = np.mean([e["crashed"] for r in rs for e in r["episodes"]])
+        minutes = np.mean([r["train_seconds"] for r in rs]) / 60
+        lines.append(f"| {row} | {' | '.join(cells)} | {len(rs)} | {crash:.2f} | {minutes:.1f} min |")
+    return "\n".join(lines) + "\n"
+
+
+def stats_markdown(stats: dict[str, Any], reference: str = REFERENCE_ROW) -> str:
+    """``stats.md``: per row, for Length, Speed and Reward: mean ± t, IQM [CI], P(reference >) [CI]."""
+    key = f"p_{reference.lower()}_better"
+    lines = [
+        "| Method | metric | per-seed means | mean ± 95 % t | IQM [95 % CI] | " + f"P({reference} >) [95 % CI] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row, entry in stats.items():
+        for metric in METRICS:
+            m = entry[metric]
+            half = math.nan if m["t_half_width"] is None else m["t_half_width"]
+            mean = f"{m['mean']:.2f}" if math.isnan(half) else f"{m['mean']:.2f} ± {half:.2f}"
+            per_seed = ", ".join(f"{v:.2f}" for v in m["per_seed"])
+            poi = _interval(m[key]) if key in m else "—"
+            lines.append(f"| {row} | {metric} | {per_seed} | {mean} | {_interval(m['iqm'])} | {poi} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_episodes_csv(results: Results, path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(
+            ["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward", "crashed"]
+        )
+        for spec, result in results.items():
+            for e in result["episodes"]:
+                writer.writerow(
+                    [
+                        spec.row,
+                        spec.algo,
+                        spec.scenario,
+                        spec.seed,
+                        e["seed"],
+                        e["length"],
+                        f"{e['speed']:.4f}",
+                        f"{e['reward']:.4f}",
+                        int(e["crashed"]),
+                    ]
+                )
+
+
+def write_curves_csv(results: Results, path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["row", "train_seed", "joint_steps", "length", "speed", "reward"])
+        for spec, result in results.items():
+            for p in result["curve"]:
+                writer.writerow(
+                    [
+                        spec.row,
+                        spec.seed,
+                        p["joint_steps"],
+                        f"{p['length']:.3f}",
+                        f"{p['speed']:.3f}",
+                        f"{p['reward']:.3f}",
+                    ]
+                )
+
+
+def write_report(
+    results: Results,
+    rows: Sequence[str],
+    out: Path,
+    failed_rows: Sequence[str] = (),
+    title: str = "Comparison",
+    command: str = "",
+    specs: Sequence[Any] = (),
+) -> str:
+    """Write episodes.csv, curves.csv, table.md, stats.json, stats.md under ``out``; returns table.md."""
+    write_episodes_csv(results, out / "episodes.csv")
+    write_curves_csv(results, out / "curves.csv")
+    table = markdown_table(results, rows, failed_rows, title, command, specs)
+    (out / "table.md").write_text(table)
+    stats = _json_safe(row_stats(results, rows))
+    (out / "stats.json").write_text(json.dumps(stats, indent=1))
+    (out / "stats.md").write_text(stats_markdown(stats))
+    return table
+
+
+def combined_table(experiments: Sequence[tuple[str, Results]], order: Sequence[str]) -> str:
+    """Table 5's full layout: one Length / Speed / Reward column group per (name, results)."""
+    head = "| Method | " + " | ".join(f"{n}: Length | Speed | Reward" for n, _ in experiments) + " |"
+    lines = [head, "|---|" + "---|---|---|" * len(experiments)]
+    for row in order:
+        cells = []
+        for _, results in experiments:
+            rs = row_results(results, row)
+            cells += [format_ci(seed_means(rs, m)) if rs else "—" for m in METRICS]
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
