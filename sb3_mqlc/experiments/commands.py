@@ -49,7 +49,8 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     p.add_argument("--eval-points", type=int, default=5, help="periodic evaluations during training (the curve)")
     p.add_argument("--curve-episodes", type=int, default=3, help="episodes per periodic evaluation")
     p.add_argument("--n-envs", type=int, default=1, help="parallel joint envs per run (DummyVecEnv)")
-    p.add_argument("--workers", type=int, default=1, help="runs trained in parallel processes")
+    p.add_argument("--workers", type=int, default=1, help="runs trained in parallel processes (local backend)")
+    _add_backend_args(p)
     p.add_argument("--config", help='JSON of env config overrides, e.g. \'{"simulation": "fast"}\'')
     p.add_argument(
         "--preset",
@@ -58,6 +59,43 @@ def _add_budget_args(p: argparse.ArgumentParser, scenario: str = "normal") -> No
     )
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     p.add_argument("--out", required=True, help="experiment folder (runs/, episodes.csv, table.md, curves.png)")
+
+
+def _add_backend_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("cluster", "run each training run as a SLURM job (submitit); docs/experiments.md")
+    g.add_argument("--backend", default="local", choices=["local", "slurm"], help="where runs execute")
+    g.add_argument("--slurm-partition", help="SLURM partition (default: the cluster's default)")
+    g.add_argument("--slurm-time", type=int, default=240, help="time limit per job [min]")
+    g.add_argument("--slurm-mem-gb", type=float, default=4.0, help="memory per job [GB]")
+    g.add_argument("--slurm-cpus", type=int, default=1, help="CPUs per job")
+    g.add_argument("--slurm-array-parallelism", type=int, default=256, help="jobs of the array running at once")
+    g.add_argument("--slurm-setup", action="append", default=[], help="shell line run in each job first (repeat)")
+    g.add_argument(
+        "--slurm-option", action="append", default=[], metavar="KEY=VALUE", help="extra #SBATCH option (repeat)"
+    )
+
+
+def _backend(args: argparse.Namespace) -> Any:
+    from sb3_mqlc.experiments.backends import make_backend
+
+    if args.backend == "local":
+        return make_backend("local", workers=args.workers)
+    options = {}
+    for item in args.slurm_option:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--slurm-option must be KEY=VALUE, got {item!r}")
+        options[key] = value
+    return make_backend(
+        "slurm",
+        partition=args.slurm_partition,
+        timeout_min=args.slurm_time,
+        cpus_per_task=args.slurm_cpus,
+        mem_gb=args.slurm_mem_gb,
+        array_parallelism=args.slurm_array_parallelism,
+        setup=args.slurm_setup,
+        additional=options,
+    )
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
@@ -96,9 +134,9 @@ def _seeds(args: argparse.Namespace) -> list[int]:
 def _run(runs: list, args: argparse.Namespace, title: str) -> None:
     from sb3_mqlc.experiments.runner import Experiment
 
-    exp = Experiment(runs, Path(args.out), title=title, command=_command_line()).run(workers=args.workers)
+    exp = Experiment(runs, Path(args.out), title=title, command=_command_line()).run(backend=_backend(args))
     print(exp.markdown())
-    print(f"wrote {args.out}/table.md, episodes.csv, curves.csv, curves.png")
+    print(f"wrote {args.out}/table.md, stats.md, stats.json, episodes.csv, curves.csv, curves.png")
     if exp.failures:
         raise SystemExit(f"{len(exp.failures)} run(s) failed; see error.txt in their run folders")
 

@@ -24,9 +24,7 @@ import os
 import re
 import sys
 import time
-import traceback
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mqlc.experiments.algos import get_algo
+from sb3_mqlc.experiments.backends import LocalBackend, SlurmBackend
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
 from sb3_mqlc.experiments.report import combined_table as _combined_table
@@ -250,13 +249,6 @@ def run_one(spec: RunSpec, out: str | Path, position: int | None = None, save_mo
     return result
 
 
-def _worker(spec: RunSpec, out: str, position: int | None) -> tuple[RunSpec, dict[str, Any] | None, str | None]:
-    try:
-        return spec, run_one(spec, out, position=position), None
-    except Exception:  # noqa: BLE001 - one failed run must not stop the others
-        return spec, None, traceback.format_exc()
-
-
 # --------------------------------------------------------------------------------------------
 # an experiment: many runs, then the table, the CSVs and the figure
 # --------------------------------------------------------------------------------------------
@@ -278,36 +270,32 @@ class Experiment:
     def pending(self) -> list[RunSpec]:
         return [spec for spec in self.runs if load_result(spec, self.out) is None]
 
-    def run(self, workers: int = 1) -> Experiment:
-        """Run every unfinished run (``workers`` processes), then write the outputs."""
+    def run(self, workers: int = 1, backend: LocalBackend | SlurmBackend | None = None) -> Experiment:
+        """Run every unfinished run, then write the outputs.
+
+        :param workers: local processes (when no ``backend`` is given)
+        :param backend: where the runs execute (default: ``LocalBackend(workers)``)
+        """
         from tqdm.auto import tqdm
 
+        backend = backend or LocalBackend(workers)
         self.out.mkdir(parents=True, exist_ok=True)
         todo = self.pending()
         skipped = len(self.runs) - len(todo)
         if skipped:
             print(f"{skipped} of {len(self.runs)} runs already finished under {self.out}; skipping them")
+        parallel = isinstance(backend, LocalBackend) and backend.workers > 1
         overall = tqdm(
             total=len(todo),
             desc="runs",
             unit="run",
-            position=0 if workers > 1 else None,
+            position=0 if parallel else None,
             disable=not todo,
             mininterval=1.0 if sys.stderr.isatty() else 30.0,
         )
-        if workers <= 1:
-            for spec in todo:
-                self._collect(*_worker(spec, str(self.out), None))
-                overall.update()
-        else:
-            import multiprocessing
-
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-                futures = [pool.submit(_worker, spec, str(self.out), 1 + i % workers) for i, spec in enumerate(todo)]
-                for future in as_completed(futures):
-                    self._collect(*future.result())
-                    overall.update()
+        for outcome in backend.run(todo, self.out):
+            self._collect(*outcome)
+            overall.update()
         overall.close()
         for spec in self.runs:
             if spec not in self.results and spec not in self.failures:

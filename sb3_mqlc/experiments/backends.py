@@ -1,0 +1,166 @@
+"""Where the runs of an experiment execute: local processes (the default) or SLURM jobs (submitit).
+
+A backend gets the unfinished runs and yields ``(spec, result, error)`` for each as it ends; the
+runner (:class:`~sb3_mqlc.experiments.runner.Experiment`) records results and failures and writes
+the outputs. Every run writes its own ``OUT/runs/<row>/seed<k>/result.json``, whichever backend
+ran it, so the ``--out`` layout is the same and finished runs are skipped on the next call: a
+failed or preempted run is resubmitted by running the same command again.
+
+- :class:`LocalBackend`: ``workers`` processes on this machine (``spawn``), or this process for 1.
+- :class:`SlurmBackend`: one SLURM job per run, submitted as one job array through submitit
+  (``AutoExecutor(cluster="slurm")``); job logs and pickles under ``OUT/slurm/``. The driver
+  waits for the jobs; a job that fails inside the run reports its traceback, one that SLURM ends
+  (time limit, preemption, node failure, ``scancel``) reports its state and its log paths.
+  The jobs run ``sys.executable`` on the compute nodes: the virtual environment and ``--out``
+  must be on a filesystem the nodes share (docs/experiments.md, "On a SLURM cluster").
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+Outcome = tuple[Any, "dict[str, Any] | None", "str | None"]
+"""``(spec, result or None, error traceback or None)`` of one run."""
+
+BACKENDS = ("local", "slurm")
+
+
+def run_job(spec: Any, out: str, position: int | None = None) -> Outcome:
+    """Run one spec and catch its error: what a worker process or a SLURM job executes."""
+    from sb3_mqlc.experiments.runner import run_one
+
+    try:
+        return spec, run_one(spec, out, position=position), None
+    except Exception:  # noqa: BLE001 - one failed run must not stop the others
+        return spec, None, traceback.format_exc()
+
+
+@dataclass
+class LocalBackend:
+    """Runs on this machine: in this process (``workers=1``) or in ``workers`` spawned processes.
+
+    :param workers: parallel processes (>= 1)
+    """
+
+    workers: int = 1
+
+    def __post_init__(self) -> None:
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
+            raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
+
+    def run(self, specs: Sequence[Any], out: Path) -> Iterator[Outcome]:
+        """Yield the outcome of every spec as it finishes."""
+        if self.workers == 1:
+            for spec in specs:
+                yield run_job(spec, str(out), None)
+            return
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
+            futures = [pool.submit(run_job, spec, str(out), 1 + i % self.workers) for i, spec in enumerate(specs)]
+            for future in as_completed(futures):
+                yield future.result()
+
+
+@dataclass
+class SlurmBackend:
+    """One SLURM job per run, submitted as a job array with submitit.
+
+    :param partition: SLURM partition (``None``: the cluster's default)
+    :param timeout_min: time limit of each job [min]
+    :param cpus_per_task: CPUs of each job (a run uses one torch thread; 1 is enough)
+    :param mem_gb: memory of each job [GB]
+    :param array_parallelism: at most this many jobs of the array run at once
+    :param setup: shell lines run in each job before Python starts (e.g. ``module load ...``)
+    :param additional: more ``#SBATCH`` options, e.g. ``{"account": "proj", "qos": "normal"}``
+    :param poll_s: seconds between status checks while waiting
+    """
+
+    partition: str | None = None
+    timeout_min: int = 240
+    cpus_per_task: int = 1
+    mem_gb: float = 4.0
+    array_parallelism: int = 256
+    setup: Sequence[str] = ()
+    additional: dict[str, Any] = field(default_factory=dict)
+    poll_s: float = 2.0
+    submitted: list[str] = field(default_factory=list, init=False)
+    """Job ids of every job this backend submitted (for tests and logs)."""
+
+    def __post_init__(self) -> None:
+        for name in ("timeout_min", "cpus_per_task", "array_parallelism"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not float(self.mem_gb) > 0:
+            raise ValueError(f"mem_gb must be > 0, got {self.mem_gb!r}")
+
+    def executor(self, out: Path) -> Any:
+        """The submitit executor, its folder ``OUT/slurm/`` (job logs, pickled specs and results)."""
+        import submitit
+
+        executor = submitit.AutoExecutor(folder=Path(out) / "slurm" / "%j", cluster="slurm")
+        params: dict[str, Any] = {
+            "name": "sb3-mqlc",
+            "timeout_min": self.timeout_min,
+            "cpus_per_task": self.cpus_per_task,
+            "mem_gb": self.mem_gb,
+            "slurm_array_parallelism": self.array_parallelism,
+            "slurm_setup": list(self.setup),
+            "slurm_additional_parameters": dict(self.additional),
+        }
+        if self.partition:
+            params["slurm_partition"] = self.partition
+        executor.update_parameters(**params)
+        return executor
+
+    def run(self, specs: Sequence[Any], out: Path) -> Iterator[Outcome]:
+        """Submit every spec as one job of an array; yield each outcome as its job ends."""
+        import time
+
+        if not specs:
+            return
+        out_arg = str(Path(out).resolve())
+        jobs = self.executor(out).map_array(run_job, list(specs), [out_arg] * len(specs), [None] * len(specs))
+        self.submitted += [job.job_id for job in jobs]
+        print(f"submitted {len(jobs)} SLURM job(s) {jobs[0].job_id.split('_')[0]}: logs under {Path(out) / 'slurm'}")
+        waiting = dict(zip(jobs, specs))
+        while waiting:
+            for job in [j for j in waiting if j.done()]:
+                yield self._outcome(job, waiting.pop(job))
+            if waiting:
+                time.sleep(self.poll_s)
+
+    @staticmethod
+    def _outcome(job: Any, spec: Any) -> Outcome:
+        try:
+            return job.result()
+        except Exception as error:  # noqa: BLE001 - the scheduler ended the job: report, don't stop
+            return (
+                spec,
+                None,
+                (
+                    f"SLURM job {job.job_id} ended in state {job.state} without a result: {error}\n"
+                    f"stdout: {job.paths.stdout}\nstderr: {job.paths.stderr}\n"
+                    "rerun the same command to resubmit the runs without a result.json"
+                ),
+            )
+
+
+def make_backend(name: str, workers: int = 1, **slurm: Any) -> LocalBackend | SlurmBackend:
+    """The backend named ``name`` (``"local"`` or ``"slurm"``); ``ValueError`` otherwise.
+
+    :param workers: local processes (local backend only)
+    :param slurm: :class:`SlurmBackend` options (slurm backend only)
+    """
+    if name == "local":
+        return LocalBackend(workers)
+    if name == "slurm":
+        return SlurmBackend(**slurm)
+    raise ValueError(f"backend must be one of {list(BACKENDS)}, got {name!r}")

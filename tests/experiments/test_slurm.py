@@ -1,0 +1,73 @@
+"""The SLURM backend against a real scheduler: one job per run, the same --out layout, failures reported.
+
+The scheduler comes from ``SB3_MQLC_TEST_SLURM_CONF`` (set by scripts/test.sh from
+``scripts/start_slurm.sh``) or, without it, from running that script here (single node on
+127.0.0.1, slurmctld + slurmd + munge). The test is skipped, with the script's reason, only where
+no scheduler can be installed or started.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from sb3_mqlc.experiments.backends import SlurmBackend, make_backend
+from sb3_mqlc.experiments.runner import Experiment, RunSpec
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 3}
+COMMON = dict(scenario="sparse", joint_steps=0, eval_episodes=2, eval_points=0, config=TINY)
+
+
+@pytest.fixture(scope="module")
+def slurm_conf() -> str:
+    conf = os.environ.get("SB3_MQLC_TEST_SLURM_CONF")
+    if not conf:
+        proc = subprocess.run(
+            ["bash", str(ROOT / "scripts" / "start_slurm.sh")], capture_output=True, text=True, timeout=900
+        )
+        if proc.returncode != 0 or not proc.stdout.strip():
+            pytest.skip(f"no SLURM scheduler: scripts/start_slurm.sh said: {proc.stderr.strip()[-500:]}")
+        conf = proc.stdout.strip().splitlines()[-1]
+    os.environ["SLURM_CONF"] = conf  # sbatch, squeue and sacct read it; jobs inherit it
+    return conf
+
+
+def test_slurm_jobs_write_the_out_layout_skip_finished_runs_and_report_failures(slurm_conf, tmp_path):
+    good = [RunSpec(algo="random", seed=0, **COMMON), RunSpec(algo="const-idle", seed=0, **COMMON)]
+    bad = RunSpec(algo="random", seed=1, **{**COMMON, "config": {**TINY, "vehicles_count": -1}})
+    backend = SlurmBackend(timeout_min=10, mem_gb=1.0, poll_s=0.5)
+    exp = Experiment([*good, bad], tmp_path, title="slurm").run(backend=backend)
+    assert len(backend.submitted) == 3 and len({job.split("_")[0] for job in backend.submitted}) == 1  # one array
+    assert set(exp.results) == set(good) and list(exp.failures) == [bad]
+    assert "vehicles_count must be an integer >= 0" in exp.failures[bad]
+    assert "vehicles_count must be" in (bad.run_dir(tmp_path) / "error.txt").read_text()
+    for spec in good:  # the local backend's layout: runs/<row>/seed<k>/result.json
+        result = json.loads((spec.run_dir(tmp_path) / "result.json").read_text())
+        assert result["spec"] == spec.settings() and len(result["episodes"]) == 2
+    assert (tmp_path / "table.md").exists() and (tmp_path / "stats.json").exists()
+    assert any((tmp_path / "slurm").iterdir())  # submitit's job logs
+    # the same experiment again: only the failed run is resubmitted, the finished ones are skipped
+    again = SlurmBackend(timeout_min=10, mem_gb=1.0, poll_s=0.5)
+    second = Experiment([*good, bad], tmp_path, title="slurm").run(backend=again)
+    assert len(again.submitted) == 1 and set(second.results) == set(good) and list(second.failures) == [bad]
+
+
+def test_slurm_and_local_give_the_same_result(slurm_conf, tmp_path):
+    spec = RunSpec(algo="random", seed=2, **COMMON)
+    local = Experiment([spec], tmp_path / "local").run(backend=make_backend("local"))
+    slurm = Experiment([spec], tmp_path / "slurm").run(backend=SlurmBackend(timeout_min=10, mem_gb=1.0, poll_s=0.5))
+    assert local.results[spec]["episodes"] == slurm.results[spec]["episodes"]
+
+
+def test_backend_options_are_checked():
+    with pytest.raises(ValueError, match="backend must be one of"):
+        make_backend("ray")
+    with pytest.raises(ValueError, match="timeout_min must be an integer >= 1"):
+        SlurmBackend(timeout_min=0)
+    with pytest.raises(ValueError, match="workers must be an integer >= 1"):
+        make_backend("local", workers=0)
