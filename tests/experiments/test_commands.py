@@ -101,3 +101,20 @@ def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
     )
     values = (tmp_path / "u.csv").read_text().split()[1:]
     assert len(values) == 24 and (tmp_path / "u.png").stat().st_size > 1000
+
+
+def test_compare_with_a_preset_records_it_and_refuses_a_contradiction(tmp_path):
+    import pytest
+
+    args = ["compare", "--scenario", "sparse", "--algos", "const-idle", "--timesteps", "0", "--seeds", "1"]
+    args += ["--eval-episodes", "1", "--eval-points", "0", "--preset", "paper", "--config", TINY]
+    main([*args, "--out", str(tmp_path)])
+    result = json.loads((tmp_path / "runs" / "all_idle" / "seed0" / "result.json").read_text())
+    assert result["env_config"]["preset"] == "paper" and result["spec"]["config"]["vehicles_count"] == 3
+    assert "traffic preset `paper`" in (tmp_path / "table.md").read_text()
+    assert (tmp_path / "stats.json").exists() and (tmp_path / "stats.md").exists()
+    contradiction = json.dumps({"preset": "default"})
+    with pytest.raises(ValueError, match="--preset 'paper' contradicts --config's preset 'default'"):
+        main([*args[:-2], "--config", contradiction, "--out", str(tmp_path / "b")])
+    with pytest.raises(ValueError, match="--slurm-option must be KEY=VALUE"):
+        main([*args, "--out", str(tmp_path / "c"), "--backend", "slurm", "--slurm-option", "account"])

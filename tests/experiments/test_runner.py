@@ -83,3 +83,30 @@ def test_combined_table_puts_scenarios_side_by_side(tmp_path):
     assert len(load_experiment(tmp_path)) == 2
     table = combined_table([tmp_path, tmp_path])
     assert table.count("Length") == 2 and "| Random |" in table and " ± " in table
+
+
+def test_constant_rows_equal_the_constant_policy_on_the_same_seeds(tmp_path):
+    import gymnasium as gym
+
+    from sb3_mqlc.experiments.metrics import evaluate
+    from sb3_mqlc.experiments.protocol import eval_seeds
+
+    runs = comparison(["const-faster", "const-slower"], seeds=[0], **{**COMMON, "eval_points": 0})
+    exp = Experiment(runs, tmp_path).run()
+    assert [s.row for s in exp.results] == ["all FASTER", "all SLOWER"]
+    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=TINY_RUNNER)
+    for spec, action in zip(runs, (3, 4)):
+        expected = evaluate(lambda obs, a=action: np.full(2, a), env, eval_seeds(2))
+        assert exp.results[spec]["episodes"] == [e.as_dict() for e in expected]
+
+
+def test_constant_agent_interface_and_errors(tmp_path):
+    from sb3_mqlc.baselines import ConstantAgent
+
+    agent = ConstantAgent(3, action=4)
+    assert agent.predict(np.zeros((3, 5, 5)))[0].tolist() == [4, 4, 4]
+    assert agent.predict(np.zeros((2, 3, 5, 5)))[0].shape == (2, 3)
+    agent.save(tmp_path / "c.json")
+    assert ConstantAgent.load(tmp_path / "c.json").predict(np.zeros((3, 5, 5)))[0].tolist() == [4, 4, 4]
+    with pytest.raises(ValueError, match=r"action must be an integer in \[0, 5\), got 5"):
+        ConstantAgent(3, action=5)
