@@ -328,11 +328,11 @@ class Experiment:
 
         failed = [spec.row for spec in self.failures]
         write_report(self.results, self.rows(), self.out, failed, self.title, self.command, self.runs)
-        curves = {
+        every: dict[str, list[Any]] = {
             row: [r["curve"] for s, r in self.results.items() if s.row == row and r["curve"]] for row in self.rows()
         }
-        curves = {row: c for row, c in curves.items() if c}
-        finals = {
+        curves: dict[str, Sequence[Sequence[dict[Any, Any]]]] = {row: c for row, c in every.items() if c}
+        finals: dict[str, Sequence[float]] = {
             row: list(seed_means([r for s, r in self.results.items() if s.row == row], "reward"))
             for row in self.rows()
             if any(s.row == row for s in self.results)

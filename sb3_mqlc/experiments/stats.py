@@ -21,9 +21,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from scipy import stats
+
+Scores = Sequence[float] | np.ndarray
+"""The scores of runs: one per training run."""
+
+ScoresByScenario = Sequence[float] | Sequence[Sequence[float]] | np.ndarray
+"""Run scores, or one sequence of run scores per scenario."""
 
 N_RESAMPLES = 2000
 """Bootstrap resamples (rliable's default is 2000 as well)."""
@@ -31,14 +38,14 @@ N_RESAMPLES = 2000
 CONFIDENCE = 0.95
 
 
-def _as_array(values: Sequence[float] | np.ndarray, name: str = "values") -> np.ndarray:
+def _as_array(values: Any, name: str = "values") -> np.ndarray:
     arr = np.asarray(values, dtype=np.float64).ravel()
     if arr.size == 0:
         raise ValueError(f"{name} is empty: at least one score is needed")
     return arr
 
 
-def mean_ci(values: Sequence[float] | np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, float]:
+def mean_ci(values: Scores, confidence: float = CONFIDENCE) -> tuple[float, float]:
     """(mean, half-width of the Student-t interval); the half-width is nan for a single value.
 
     :param values: one score per training seed
@@ -53,14 +60,12 @@ def mean_ci(values: Sequence[float] | np.ndarray, confidence: float = CONFIDENCE
     return float(arr.mean()), quantile * float(arr.std(ddof=1)) / math.sqrt(arr.size)
 
 
-def iqm(values: Sequence[float] | np.ndarray) -> float:
+def iqm(values: Scores) -> float:
     """Interquartile mean: the mean of the middle 50 % of the scores (25 % trimmed at each end)."""
     return float(stats.trim_mean(_as_array(values), 0.25))
 
 
-def probability_of_improvement(
-    x: Sequence[float] | Sequence[Sequence[float]], y: Sequence[float] | Sequence[Sequence[float]]
-) -> float:
+def probability_of_improvement(x: ScoresByScenario, y: ScoresByScenario) -> float:
     """P(X > Y) + P(X = Y) / 2 for random runs of X and Y, averaged over scenarios.
 
     :param x: scores of X's runs, or one sequence of run scores per scenario
@@ -78,16 +83,16 @@ def _poi_one(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.asarray(u) / (x.shape[axis] * y.shape[axis])
 
 
-def _strata(values: Sequence[float] | Sequence[Sequence[float]] | np.ndarray) -> list[np.ndarray]:
+def _strata(values: ScoresByScenario) -> list[np.ndarray]:
     """One array per scenario: a flat sequence is one scenario."""
-    if len(values) and np.ndim(values[0]) > 0:  # type: ignore[arg-type]
-        return [_as_array(v, "scores of a scenario") for v in values]  # type: ignore[union-attr]
-    return [_as_array(values)]  # type: ignore[arg-type]
+    if len(values) and np.ndim(values[0]) > 0:
+        return [_as_array(v, "scores of a scenario") for v in values]
+    return [_as_array(values)]
 
 
 def stratified_bootstrap_ci(
-    statistic: Callable[..., float],
-    strata: Sequence[Sequence[float] | np.ndarray],
+    statistic: Callable[..., Any],
+    strata: Sequence[Scores],
     n_resamples: int = N_RESAMPLES,
     confidence: float = CONFIDENCE,
     seed: int = 0,
@@ -121,9 +126,7 @@ def stratified_bootstrap_ci(
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
-def iqm_ci(
-    strata: Sequence[float] | Sequence[Sequence[float]], seed: int = 0, n_resamples: int = N_RESAMPLES
-) -> tuple[float, float, float]:
+def iqm_ci(strata: ScoresByScenario, seed: int = 0, n_resamples: int = N_RESAMPLES) -> tuple[float, float, float]:
     """(IQM, low, high): the IQM over every run of every scenario, with its stratified bootstrap CI.
 
     :param strata: run scores, or one sequence of run scores per scenario
@@ -138,8 +141,8 @@ def iqm_ci(
 
 
 def probability_of_improvement_ci(
-    x: Sequence[float] | Sequence[Sequence[float]],
-    y: Sequence[float] | Sequence[Sequence[float]],
+    x: ScoresByScenario,
+    y: ScoresByScenario,
     seed: int = 0,
     n_resamples: int = N_RESAMPLES,
 ) -> tuple[float, float, float]:
@@ -156,7 +159,7 @@ def probability_of_improvement_ci(
     return (value, *stratified_bootstrap_ci(statistic, [*xs, *ys], n_resamples=n_resamples, seed=seed))
 
 
-def format_ci(values: Sequence[float] | np.ndarray) -> str:
+def format_ci(values: Scores) -> str:
     """``"mean ± half-width"`` (t-interval), or ``"mean"`` for a single value."""
     mean, half = mean_ci(values)
     return f"{mean:.2f}" if math.isnan(half) else f"{mean:.2f} ± {half:.2f}"
