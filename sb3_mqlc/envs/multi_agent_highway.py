@@ -28,6 +28,9 @@ from sb3_mqlc.intent.weights import resolve_predictor, validate_intention
 N_ACTIONS = 5
 """DiscreteMetaAction: 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT, 3 FASTER, 4 SLOWER."""
 
+TERMINATIONS = ("any", "first")
+"""``config["termination"]``: any AV's crash ends the episode, or only the first AV's (the authors' code)."""
+
 SIMULATIONS = ("fast", "reference")
 """``config["simulation"]``: bit-identical fast code paths, or highway-env's own (docs/performance.md)."""
 
@@ -68,6 +71,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
                 "simulation": "fast",  # "fast" (sb3_mqlc.envs.fast_sim) | "reference" (stock code paths)
+                "termination": "any",  # "any" AV's crash ends the episode | "first": only AV 0's (authors' code)
                 "road_length": 10000.0,
                 "duration": 40,
                 "simulation_frequency": 15,
@@ -110,6 +114,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 f"{full['simulation_frequency']} and {full['policy_frequency']}"
             )
         validate_intention(full["intention"])
+        if full["termination"] not in TERMINATIONS:
+            raise ValueError(f"termination must be one of {list(TERMINATIONS)}, got {full['termination']!r}")
         if full["preset"] not in PRESETS:
             raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {full['preset']!r}")
         if full["simulation"] not in SIMULATIONS:
@@ -244,9 +250,14 @@ class MultiAgentHighwayEnv(HighwayEnv):
         return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
 
     def _is_terminated(self) -> bool:
-        """The episode ends when any controlled vehicle crashes (or leaves the road, if configured)."""
-        offroad = self.config["offroad_terminal"] and any(not v.on_road for v in self.controlled_vehicles)
-        return bool(any(v.crashed for v in self.controlled_vehicles) or offroad)
+        """The episode ends when any controlled vehicle crashes (or leaves the road, if configured).
+
+        With ``termination="first"`` only the first controlled vehicle counts, as in the authors' code
+        (its ``_is_terminal`` tests ``self.vehicle.crashed``); crashed AVs then stay on the road, stopping.
+        """
+        ending = self.controlled_vehicles if self.config["termination"] == "any" else self.controlled_vehicles[:1]
+        offroad = self.config["offroad_terminal"] and any(not v.on_road for v in ending)
+        return bool(any(v.crashed for v in ending) or offroad)
 
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""

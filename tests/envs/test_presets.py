@@ -75,3 +75,19 @@ def test_unknown_preset_is_a_clear_error():
         MultiAgentHighwayEnv.validate_config({"preset": 3})
     with pytest.raises(ValueError, match="no scenario 'foggy'"):
         preset_config("paper", "foggy")
+
+
+@pytest.mark.parametrize("termination, ends", [("any", True), ("first", False)])
+def test_termination_first_ends_only_on_the_first_avs_crash(termination, ends):
+    env = MultiAgentHighwayEnv(scenario="sparse", config={"vehicles_count": 0, "termination": termination})
+    env.reset(seed=0)
+    env.controlled_vehicles[1].crashed = True  # the second AV has crashed
+    _, _, terminated, _, info = env.step(np.ones(2, dtype=np.int64))
+    assert terminated is ends and info["crashed"].tolist() == [False, True]
+    env.controlled_vehicles[0].crashed = True  # now the first one: the episode ends either way
+    assert env.step(np.ones(2, dtype=np.int64))[2] is True
+
+
+def test_unknown_termination_is_a_clear_error():
+    with pytest.raises(ValueError, match=r"termination must be one of \['any', 'first'\], got 'all'"):
+        MultiAgentHighwayEnv(scenario="normal", config={"termination": "all"})
