@@ -1,4 +1,4 @@
-"""Traffic presets: ``config={"preset": "paper"}`` builds the traffic the authors' code builds."""
+"""Traffic presets (`config={"preset": "paper"}`) and the authors' termination rule (`termination="first"`)."""
 
 from __future__ import annotations
 
