@@ -9,7 +9,7 @@ for scenario in "${@:-normal}"; do
   for preset in default paper paper-literal; do
     .venv/bin/sb3-mqlc compare --scenario "$scenario" --preset "$preset" \
       --algos random const-left const-idle const-right const-faster const-slower \
-      --timesteps 0 --seeds 1 --eval-episodes 50 --eval-points 0 --workers 2 \
+      --timesteps 1 --seeds 1 --eval-episodes 50 --eval-points 0 --workers 2 \
       --out "runs/calibration/$scenario-$preset"
   done
 done

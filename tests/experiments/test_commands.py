@@ -7,8 +7,7 @@ import json
 from sb3_mqlc.baselines import RandomAgent
 from sb3_mqlc.cli import main
 from sb3_mqlc.experiments.record import record_episode, save_gif, save_strip
-
-TINY = json.dumps({"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4})
+from tests.helpers import TINY, TINY_JSON
 
 
 def test_compare_command_writes_the_experiment(tmp_path):
@@ -31,7 +30,7 @@ def test_compare_command_writes_the_experiment(tmp_path):
             "--curve-episodes",
             "1",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path),
         ]
@@ -62,7 +61,7 @@ def test_sweep_labels_rows_by_value(tmp_path):
             "--eval-points",
             "0",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path),
         ]
@@ -72,14 +71,16 @@ def test_sweep_labels_rows_by_value(tmp_path):
 
 
 def test_record_draws_frames_and_writes_gif_and_strip(tmp_path):
-    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1, config=json.loads(TINY), max_steps=3)
+    frames, info = record_episode(RandomAgent(2, seed=0), "sparse", seed=1, config=dict(TINY), max_steps=3)
     assert len(frames) == info["length"] + 1 and frames[0].ndim == 3
     assert save_gif(frames, tmp_path / "e.gif").stat().st_size > 0
     assert save_strip(frames, tmp_path / "e.png").stat().st_size > 0
 
 
 def test_record_command_random(tmp_path):
-    main(["record", "--algo", "random", "--scenario", "sparse", "--config", TINY, "--out", str(tmp_path / "r.gif")])
+    main(
+        ["record", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--out", str(tmp_path / "r.gif")]
+    )
     assert (tmp_path / "r.gif").exists() and (tmp_path / "r.png").exists()
 
 
@@ -91,10 +92,10 @@ def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
             "mqlc-no-intention",
             "--scenario",
             "sparse",
-            "--steps",
+            "--timesteps",
             "12",
             "--config",
-            TINY,
+            TINY_JSON,
             "--out",
             str(tmp_path / "u.png"),
         ]
@@ -103,18 +104,21 @@ def test_urgency_command_writes_histogram_pie_and_values(tmp_path):
     assert len(values) == 24 and (tmp_path / "u.png").stat().st_size > 1000
 
 
-def test_compare_with_a_preset_records_it_and_refuses_a_contradiction(tmp_path):
+def test_compare_with_a_preset_records_it_and_refuses_a_contradiction(tmp_path, capsys):
     import pytest
 
-    args = ["compare", "--scenario", "sparse", "--algos", "const-idle", "--timesteps", "0", "--seeds", "1"]
-    args += ["--eval-episodes", "1", "--eval-points", "0", "--preset", "paper", "--config", TINY]
+    args = ["compare", "--scenario", "sparse", "--algos", "const-idle", "--timesteps", "1", "--seeds", "1"]
+    args += ["--eval-episodes", "1", "--eval-points", "0", "--preset", "paper", "--config", TINY_JSON]
     main([*args, "--out", str(tmp_path)])
     result = json.loads((tmp_path / "runs" / "all_idle" / "seed0" / "result.json").read_text())
     assert result["env_config"]["preset"] == "paper" and result["spec"]["config"]["vehicles_count"] == 3
     assert "traffic preset `paper`" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "stats.json").exists() and (tmp_path / "stats.md").exists()
     contradiction = json.dumps({"preset": "default"})
-    with pytest.raises(ValueError, match="--preset 'paper' contradicts --config's preset 'default'"):
+    with pytest.raises(SystemExit) as exit_info:
         main([*args[:-2], "--config", contradiction, "--out", str(tmp_path / "b")])
-    with pytest.raises(ValueError, match="--slurm-option must be KEY=VALUE"):
+    assert exit_info.value.code == 2
+    assert "--preset 'paper' contradicts --config's preset 'default'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
         main([*args, "--out", str(tmp_path / "c"), "--backend", "slurm", "--slurm-option", "account"])
+    assert "--slurm-option must be KEY=VALUE, got 'account'" in capsys.readouterr().err

@@ -11,9 +11,9 @@ import pytest
 from sb3_mqlc.experiments import runner as runner_module
 from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
 from sb3_mqlc.experiments.runner import Experiment, RunSpec, comparison, format_ci, mean_ci
+from tests.helpers import TINY
 
-TINY_RUNNER = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 4}
-COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY_RUNNER)
+COMMON = dict(scenario="sparse", joint_steps=12, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY)
 SMALL_DQN = {"learning_starts": 4, "batch_size": 4, "buffer_size": 100}
 
 
@@ -94,7 +94,7 @@ def test_constant_rows_equal_the_constant_policy_on_the_same_seeds(tmp_path):
     runs = comparison(["const-faster", "const-slower"], seeds=[0], **{**COMMON, "eval_points": 0})
     exp = Experiment(runs, tmp_path).run()
     assert [s.row for s in exp.results] == ["all FASTER", "all SLOWER"]
-    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=TINY_RUNNER)
+    env = gym.make("MultiAgentHighway-v0", scenario="sparse", config=TINY)
     for spec, action in zip(runs, (3, 4)):
         expected = evaluate(lambda obs, a=action: np.full(2, a), env, eval_seeds(2))
         assert exp.results[spec]["episodes"] == [e.as_dict() for e in expected]
