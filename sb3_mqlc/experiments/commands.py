@@ -363,6 +363,25 @@ def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+# ---- stats (IQM, probability of improvement) -------------------------------------------------
+def cmd_stats(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.report import write_stats
+
+    for folder in args.dirs:
+        print(f"{folder}:\n{write_stats(folder, reference=args.reference)}")
+        print(f"wrote {folder}/stats.md and stats.json")
+
+
+def add_stats_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "stats", help="(re)write stats.md / stats.json of experiment folders from their episodes.csv"
+    )
+    p.add_argument("dirs", nargs="+", help="experiment folders (each with an episodes.csv)")
+    p.add_argument("--reference", default="MQLC", help="the row whose probability of improvement is computed")
+    p.set_defaults(func=cmd_stats)
+    return p
+
+
 def add_experiment_parsers(subparsers: Any) -> None:
     """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
     for add in (
@@ -373,5 +392,6 @@ def add_experiment_parsers(subparsers: Any) -> None:
         add_urgency_parser,
         add_record_parser,
         add_table_parser,
+        add_stats_parser,
     ):
         add(subparsers)

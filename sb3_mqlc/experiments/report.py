@@ -20,6 +20,7 @@ import csv
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -224,6 +225,47 @@ def write_report(
     (out / "stats.json").write_text(json.dumps(stats, indent=1))
     (out / "stats.md").write_text(stats_markdown(stats))
     return table
+
+
+@dataclass(frozen=True)
+class EpisodesRun:
+    """The part of a :class:`~sb3_mqlc.experiments.runner.RunSpec` an ``episodes.csv`` row keeps."""
+
+    row: str
+    algo: str
+    scenario: str
+    seed: int
+
+
+def results_from_episodes_csv(path: str | Path) -> dict[EpisodesRun, dict[str, Any]]:
+    """Finished runs read back from an ``episodes.csv`` (for folders kept without their ``runs/``)."""
+    results: dict[EpisodesRun, dict[str, Any]] = {}
+    with open(path, newline="") as fh:
+        for line in csv.DictReader(fh):
+            run = EpisodesRun(line["row"], line["algo"], line["scenario"], int(line["train_seed"]))
+            episode = {
+                "seed": int(line["episode_seed"]),
+                "length": int(line["length"]),
+                "speed": float(line["speed"]),
+                "reward": float(line["reward"]),
+                "crashed": bool(int(line["crashed"])),
+            }
+            results.setdefault(run, {"episodes": []})["episodes"].append(episode)
+    if not results:
+        raise ValueError(f"{path} has no episodes")
+    return results
+
+
+def write_stats(folder: str | Path, reference: str = REFERENCE_ROW) -> str:
+    """(Re)write ``stats.json`` and ``stats.md`` of an experiment folder from its ``episodes.csv``; returns stats.md."""
+    folder = Path(folder)
+    results = results_from_episodes_csv(folder / "episodes.csv")
+    rows = list(dict.fromkeys(run.row for run in results))
+    stats = _json_safe(row_stats(results, rows, reference))
+    (folder / "stats.json").write_text(json.dumps(stats, indent=1))
+    text = stats_markdown(stats, reference)
+    (folder / "stats.md").write_text(text)
+    return text
 
 
 def combined_table(experiments: Sequence[tuple[str, Results]], order: Sequence[str]) -> str:

@@ -117,3 +117,18 @@ def test_report_writes_table_and_stats_with_hand_computed_values(tmp_path):
     assert saved["DQN"]["reward"]["mean"] == 2.0 and saved["MQLC"]["length"]["t_half_width"] == 0.0
     assert "| DQN | reward | 1.00, 2.00, 3.00 |" in (tmp_path / "stats.md").read_text()
     assert stats_markdown(saved).count("\n") == 1 + 1 + 2 * 3
+
+
+def test_stats_command_reads_episodes_csv(tmp_path, capsys):
+    from sb3_mqlc.cli import main
+
+    lines = ["row,algo,scenario,train_seed,episode_seed,length,speed,reward,crashed"]
+    for row, rewards in (("MQLC", (3, 5, 7)), ("DQN", (1, 2, 3))):
+        for seed, reward in enumerate(rewards):
+            lines += [f"{row},{row.lower()},normal,{seed},{1_000_000 + k},5,20.0,{reward},0" for k in range(2)]
+    (tmp_path / "episodes.csv").write_text("\n".join(lines) + "\n")
+    main(["stats", str(tmp_path)])
+    saved = json.loads((tmp_path / "stats.json").read_text())
+    assert saved["MQLC"]["reward"]["per_seed"] == [3.0, 5.0, 7.0] and saved["MQLC"]["seeds"] == 3
+    assert saved["DQN"]["reward"]["p_mqlc_better"]["value"] == pytest.approx(8.5 / 9)
+    assert "| DQN | reward | 1.00, 2.00, 3.00 |" in capsys.readouterr().out
