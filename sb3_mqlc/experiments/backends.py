@@ -131,26 +131,63 @@ class SlurmBackend:
         self.submitted += [job.job_id for job in jobs]
         print(f"submitted {len(jobs)} SLURM job(s) {jobs[0].job_id.split('_')[0]}: logs under {Path(out) / 'slurm'}")
         waiting = dict(zip(jobs, specs))
+        missing: dict[Any, int] = {}
         while waiting:
-            for job in [j for j in waiting if j.done()]:
-                yield self._outcome(job, waiting.pop(job))
+            queued = _queued_job_ids()
+            for job in list(waiting):
+                if job.done():
+                    yield self._outcome(job, waiting.pop(job))
+                elif queued is not None and job.job_id not in queued:
+                    # gone from the queue without a result file: ended by SLURM or dead before Python
+                    # ran (submitit reads states from sacct, which clusters without accounting lack)
+                    missing[job] = missing.get(job, 0) + 1
+                    if missing[job] >= GONE_POLLS:
+                        yield self._outcome(job, waiting.pop(job), _scheduler_state(job.job_id))
             if waiting:
                 time.sleep(self.poll_s)
 
     @staticmethod
-    def _outcome(job: Any, spec: Any) -> Outcome:
-        try:
-            return job.result()
-        except Exception as error:  # noqa: BLE001 - the scheduler ended the job: report, don't stop
-            return (
-                spec,
-                None,
-                (
-                    f"SLURM job {job.job_id} ended in state {job.state} without a result: {error}\n"
-                    f"stdout: {job.paths.stdout}\nstderr: {job.paths.stderr}\n"
-                    "rerun the same command to resubmit the runs without a result.json"
-                ),
-            )
+    def _outcome(job: Any, spec: Any, state: str | None = None) -> Outcome:
+        if state is None:
+            try:
+                return job.result()
+            except Exception as error:  # noqa: BLE001 - the scheduler ended the job: report, don't stop
+                state = f"{job.state}: {error}"
+        message = (
+            f"SLURM job {job.job_id} ended without a result (state {state})\n"
+            f"stdout: {job.paths.stdout}\nstderr: {job.paths.stderr}\n"
+            "rerun the same command to resubmit the runs without a result.json"
+        )
+        return spec, None, message
+
+
+GONE_POLLS = 3
+"""Polls a job may be missing from ``squeue`` without a result before it counts as ended."""
+
+
+def _queued_job_ids() -> set[str] | None:
+    """Ids (``123``, or ``123_4`` for array tasks) of the jobs SLURM still has pending or running; None if unknown."""
+    import subprocess
+
+    try:
+        proc = subprocess.run(["squeue", "-h", "-r", "-o", "%i"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return set(proc.stdout.split()) if proc.returncode == 0 else None
+
+
+def _scheduler_state(job_id: str) -> str:
+    """The job's state, reason and exit code as ``scontrol show job`` reports them (kept ``MinJobAge`` s)."""
+    import re
+    import subprocess
+
+    try:
+        proc = subprocess.run(["scontrol", "show", "job", "-o", job_id], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    matches = [re.search(rf"{key}=\S+", proc.stdout) for key in ("JobState", "Reason", "ExitCode")]
+    fields = [m.group(0) for m in matches if m]
+    return ", ".join(fields) if fields else "unknown: no longer known to the scheduler"
 
 
 def make_backend(name: str, workers: int = 1, **slurm: Any) -> LocalBackend | SlurmBackend:

@@ -71,3 +71,16 @@ def test_backend_options_are_checked():
         SlurmBackend(timeout_min=0)
     with pytest.raises(ValueError, match="workers must be an integer >= 1"):
         make_backend("local", workers=0)
+
+
+def test_a_job_slurm_ends_without_a_result_is_reported_and_resubmitted(slurm_conf, tmp_path):
+    spec = RunSpec(algo="const-slower", seed=0, **COMMON)
+    dying = SlurmBackend(timeout_min=10, mem_gb=1.0, poll_s=0.5, setup=["exit 3"])  # the job dies before Python
+    first = Experiment([spec], tmp_path).run(backend=dying)
+    assert list(first.failures) == [spec] and not first.results
+    assert "without a result (state JobState=FAILED" in first.failures[spec]
+    assert "rerun the same command" in first.failures[spec]
+    assert not (spec.run_dir(tmp_path) / "result.json").exists()
+    again = SlurmBackend(timeout_min=10, mem_gb=1.0, poll_s=0.5)
+    second = Experiment([spec], tmp_path).run(backend=again)
+    assert len(again.submitted) == 1 and list(second.results) == [spec] and not second.failures
