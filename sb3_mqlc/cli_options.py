@@ -124,6 +124,17 @@ def model_file(text: str) -> str:
     raise argparse.ArgumentTypeError(f"no such model file: {text!r}")
 
 
+def add_checkpoint_option(parser: argparse.ArgumentParser) -> None:
+    """``--checkpoint-every N`` (joint env steps) of the training commands
+    (:mod:`sb3_mqlc.common.checkpoint`)."""
+    parser.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=None,
+        help="save a checkpoint every N joint env steps (last 2 kept); the same command run again resumes from it",
+    )
+
+
 # --- deprecated spellings ---------------------------------------------------------------------
 class DeprecatedAlias(argparse.Action):
     """An old spelling of an option: stores into the same ``dest`` and warns on stderr."""

@@ -14,6 +14,8 @@ module imports no algorithm package.
 | ``double-dqn`` | Double DQN | :class:`~sb3_mqlc.baselines.DoubleDQN` | per agent |
 | ``d3qn`` | D3QN | :class:`~sb3_mqlc.baselines.D3QN` | joint state, ``Discrete(5**N)`` |
 | ``qcombo`` | QCOMBO | :class:`~sb3_mqlc.mqlc.QCOMBO` | joint |
+| ``vdn`` | (not in the paper) | :class:`~sb3_mqlc.vdn.VDN`, ``"MlpPolicy"`` as QCOMBO | joint |
+| ``qmix`` | (not in the paper) | :class:`~sb3_mqlc.qmix.QMIX`, ``"MlpPolicy"`` as QCOMBO | joint |
 | ``mqlc`` | MQLC | :class:`~sb3_mqlc.mqlc.MQLC` + intention ``gcn_gru`` | joint |
 | ``mqlc-no-intention`` ... | Table 8 ablations | MQLC with one switch turned | joint |
 | ``mqlc-lstm``, ``mqlc-cv`` | Table 9 | MQLC with the LSTM / constant-velocity predictor | joint |
@@ -21,6 +23,7 @@ module imports no algorithm package.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +33,7 @@ import yaml
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_mqlc.baselines.dqn import make_dqn
+from sb3_mqlc.common.replay_ratio import keep_replay_ratio
 
 
 @dataclass(frozen=True)
@@ -135,10 +139,36 @@ def _mqlc_family(
 
         def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
             kwargs = {**switches, **hp}
+            if venv.num_envs > 1 and not {"train_freq", "gradient_steps"} & set(kwargs):
+                # K envs at the single-env replay ratio (1 gradient step per 4 joint transitions)
+                defaults = inspect.signature(MQLC.__init__).parameters
+                kwargs["train_freq"], kwargs["gradient_steps"] = keep_replay_ratio(
+                    venv.num_envs, defaults["train_freq"].default, defaults["gradient_steps"].default
+                )
             return cls(kwargs.pop("policy", policy), venv, seed=seed, **kwargs)
 
         env_config = {} if intention is None else {"intention": intention}
         return AlgoSpec(build, False, cls, env_config=env_config, label=label)
+
+    return factory
+
+
+def _decomposition_spec(label: str, algo: str) -> Callable[[], AlgoSpec]:
+    """A lazy spec of VDN or QMIX: QCOMBO's network (``"MlpPolicy"``) and no intention, so the rows
+    differ from QCOMBO's only in how the agents' values are combined; ``hyperparams`` may set
+    ``policy``."""
+
+    def factory() -> AlgoSpec:
+        from sb3_mqlc.qmix import QMIX
+        from sb3_mqlc.vdn import VDN
+
+        cls = QMIX if algo == "qmix" else VDN
+
+        def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
+            kwargs = dict(hp)
+            return cls(kwargs.pop("policy", "MlpPolicy"), venv, seed=seed, **kwargs)
+
+        return AlgoSpec(build, False, cls, label=label)
 
     return factory
 
@@ -157,6 +187,8 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "double-dqn": _double_dqn_spec,
     "d3qn": _d3qn_spec,
     "qcombo": _mqlc_family("QCOMBO", algo="qcombo", intention=None),
+    "vdn": _decomposition_spec("VDN", "vdn"),
+    "qmix": _decomposition_spec("QMIX", "qmix"),
     "mqlc": _mqlc_family("MQLC"),
     # Table 8 ablations: one switch each
     "mqlc-no-intention": _mqlc_family("MQLC without intention", intention=None),
@@ -169,8 +201,8 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
 }
 """Lazy factories of every algorithm, keyed by the name the CLI uses."""
 
-COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "mqlc")
-"""Table 5's rows."""
+COMPARISON_ALGOS = ("random", "ddpg", "ddpg-mbe", "dqn", "double-dqn", "d3qn", "qcombo", "vdn", "qmix", "mqlc")
+"""Table 5's rows, plus VDN and QMIX beside QCOMBO (not in the paper)."""
 
 CONSTANT_ALGOS = ("const-left", "const-idle", "const-right", "const-faster", "const-slower")
 """The five constant reference policies (no training)."""

@@ -29,12 +29,16 @@ Outcome = tuple[Any, "dict[str, Any] | None", "str | None"]
 BACKENDS = ("local", "slurm")
 
 
-def run_job(spec: Any, out: str, position: int | None = None) -> Outcome:
-    """Run one spec and catch its error: what a worker process or a SLURM job executes."""
+def run_job(spec: Any, out: str, position: int | None = None, checkpoint_every: int | None = None) -> Outcome:
+    """Run one spec and catch its error: what a worker process or a SLURM job executes.
+
+    :param checkpoint_every: joint env steps between the run's checkpoints (``None``: none); a
+        resubmitted run resumes from its latest one (:func:`~sb3_mqlc.experiments.runner.run_one`)
+    """
     from sb3_mqlc.experiments.runner import run_one
 
     try:
-        return spec, run_one(spec, out, position=position), None
+        return spec, run_one(spec, out, position=position, checkpoint_every=checkpoint_every), None
     except Exception:  # noqa: BLE001 - one failed run must not stop the others
         return spec, None, traceback.format_exc()
 
@@ -52,18 +56,21 @@ class LocalBackend:
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
 
-    def run(self, specs: Sequence[Any], out: Path) -> Iterator[Outcome]:
+    def run(self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None) -> Iterator[Outcome]:
         """Yield the outcome of every spec as it finishes."""
         if self.workers == 1:
             for spec in specs:
-                yield run_job(spec, str(out), None)
+                yield run_job(spec, str(out), None, checkpoint_every)
             return
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
-            futures = [pool.submit(run_job, spec, str(out), 1 + i % self.workers) for i, spec in enumerate(specs)]
+            futures = [
+                pool.submit(run_job, spec, str(out), 1 + i % self.workers, checkpoint_every)
+                for i, spec in enumerate(specs)
+            ]
             for future in as_completed(futures):
                 yield future.result()
 
@@ -120,14 +127,15 @@ class SlurmBackend:
         executor.update_parameters(**params)
         return executor
 
-    def run(self, specs: Sequence[Any], out: Path) -> Iterator[Outcome]:
+    def run(self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None) -> Iterator[Outcome]:
         """Submit every spec as one job of an array; yield each outcome as its job ends."""
         import time
 
         if not specs:
             return
         out_arg = str(Path(out).resolve())
-        jobs = self.executor(out).map_array(run_job, list(specs), [out_arg] * len(specs), [None] * len(specs))
+        n = len(specs)
+        jobs = self.executor(out).map_array(run_job, list(specs), [out_arg] * n, [None] * n, [checkpoint_every] * n)
         self.submitted += [job.job_id for job in jobs]
         print(f"submitted {len(jobs)} SLURM job(s) {jobs[0].job_id.split('_')[0]}: logs under {Path(out) / 'slurm'}")
         waiting = dict(zip(jobs, specs))

@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from sb3_mqlc.cli_options import (
+    add_checkpoint_option,
     add_common_options,
     add_option,
     finite_float,
@@ -76,6 +77,7 @@ def _add_budget_args(p: argparse.ArgumentParser) -> None:
     )
     _add_backend_args(p)
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
+    add_checkpoint_option(p)
 
 
 def _add_backend_args(p: argparse.ArgumentParser) -> None:
@@ -155,7 +157,9 @@ def _seeds(args: argparse.Namespace) -> list[int]:
 def _run(runs: list, args: argparse.Namespace, title: str) -> None:
     from sb3_mqlc.experiments.runner import Experiment
 
-    exp = Experiment(runs, Path(args.out), title=title, command=_command_line()).run(backend=_backend(args))
+    exp = Experiment(
+        runs, Path(args.out), title=title, command=_command_line(), checkpoint_every=args.checkpoint_every
+    ).run(backend=_backend(args))
     print(exp.markdown())
     print(f"wrote {args.out}/table.md, stats.md, stats.json, episodes.csv, curves.csv, curves.png")
     if exp.failures:

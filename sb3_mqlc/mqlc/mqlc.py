@@ -32,9 +32,18 @@ from stable_baselines3.common.utils import (
 from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
-from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS, joint_index
+from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import urgency
+from sb3_mqlc.common.validation import (
+    check_arbitration_settings,
+    check_choice,
+    check_feature_wrappers,
+    check_floats,
+    check_int,
+    check_mqlc_kwargs,
+)
+from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
 from sb3_mqlc.mqlc.policies import MlpPolicy, MQLCPolicy, MultiAgentHighwayPolicy
 
 SelfMQLC = TypeVar("SelfMQLC", bound="MQLC")
@@ -144,7 +153,8 @@ class MQLC(OffPolicyAlgorithm):
     :param speed_variance_weight: alpha of Eq. 14 (``None``: from ``urgency_kwargs``, else 2.0
         as Table 3); a different value in ``urgency_kwargs`` too is a ``ValueError``
     :param urgency_kwargs: other :class:`~sb3_mqlc.common.urgency.UrgencyConfig` scales
-    :param max_joint_actions: bound on the global head's size (``ValueError`` above it)
+    :param max_joint_actions: bound on the 5^N global head's size (``ValueError`` above it); none for
+        ``policy_kwargs=dict(global_head="action_input")``
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard log folder
     :param policy_kwargs: kwargs of the policy (extractors, net_arch, optimiser)
@@ -203,10 +213,10 @@ class MQLC(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if exploration not in EXPLORATION_RULES:
-            raise ValueError(f"exploration must be one of {EXPLORATION_RULES}, got {exploration!r}")
-        if reg_coef < 0:
-            raise ValueError(f"reg_coef (lambda) must be >= 0, got {reg_coef!r}")
+        settings = {k: v for k, v in locals().items() if k not in ("self", "policy", "env", "__class__")}
+        check_mqlc_kwargs(settings)  # TypeError / ValueError naming the field (sb3_mqlc.common.validation)
+        check_choice("exploration", exploration, EXPLORATION_RULES)
+        check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES)
         super().__init__(
             policy,
             env,
@@ -235,9 +245,10 @@ class MQLC(OffPolicyAlgorithm):
             support_multi_env=True,
         )
         self.max_joint_actions = int(max_joint_actions)
-        if getattr(self, "action_space", None) is not None:  # unset when loading without an env
+        # (load builds the model without its policy_kwargs first: _setup_model checks then)
+        if _init_setup_model and getattr(self, "action_space", None) is not None:
             self.n_agents, self.n_actions = check_joint_spaces(
-                self.observation_space, self.action_space, self.max_joint_actions
+                self.observation_space, self.action_space, self._joint_action_bound()
             )
         self.global_learning_rate = global_learning_rate
         self.target_update_interval = target_update_interval
@@ -259,7 +270,7 @@ class MQLC(OffPolicyAlgorithm):
     # --- setup -----------------------------------------------------------------------------------
     def _setup_model(self) -> None:
         self.n_agents, self.n_actions = check_joint_spaces(
-            self.observation_space, self.action_space, self.max_joint_actions
+            self.observation_space, self.action_space, self._joint_action_bound()
         )
         _adopt_legacy_arbitration_settings(self.__dict__, self.policy_kwargs)
         super()._setup_model()
@@ -276,6 +287,8 @@ class MQLC(OffPolicyAlgorithm):
             start, end = self.boltzmann_initial_temperature, self.boltzmann_final_temperature
         self.exploration_schedule = LinearSchedule(start, end, self.exploration_fraction)
         self._k = self._agent_weight_tensor()
+        self._set_policy_exploration()  # after load: predict(deterministic=False) explores at the saved rate
+        check_feature_wrappers(self.env, type(self).__name__)
         if self.n_envs > 1 and self.n_envs > self.target_update_interval:
             warnings.warn(
                 f"n_envs={self.n_envs} > target_update_interval={self.target_update_interval}: the targets "
@@ -283,18 +296,17 @@ class MQLC(OffPolicyAlgorithm):
                 stacklevel=2,
             )
 
+    def _joint_action_bound(self) -> int | None:
+        """``max_joint_actions`` for the paper's 5^N head; no bound for the action-input head."""
+        if (self.policy_kwargs or {}).get("global_head", "joint_output") == "action_input":
+            return None
+        return self.max_joint_actions
+
     def _agent_weight_tensor(self) -> th.Tensor:
         weights = self.agent_weights
         if weights is None:
-            values = np.ones(self.n_agents)
-        elif np.isscalar(weights):
-            values = np.full(self.n_agents, float(weights))  # type: ignore[arg-type]
-        else:
-            values = np.asarray(weights, dtype=np.float64).reshape(-1)
-            if values.shape != (self.n_agents,):
-                raise ValueError(
-                    f"agent_weights must be a float or {self.n_agents} floats (one per agent), got {weights!r}"
-                )
+            return th.ones(self.n_agents, dtype=th.float32, device=self.device)
+        values = check_floats("agent_weights", weights, self.n_agents, 0.0)
         return th.as_tensor(values, dtype=th.float32, device=self.device)
 
     # the policy owns the arbitration settings; the algorithm reads and sets them through it
@@ -326,6 +338,11 @@ class MQLC(OffPolicyAlgorithm):
         self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
         self._set_policy_exploration()
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """SB3's ``set_env``, refusing the wrappers that change the features MQLC reads."""
+        super().set_env(env, force_reset=force_reset)
+        check_feature_wrappers(self.env, type(self).__name__)
 
     def _set_policy_exploration(self) -> None:
         if self.exploration == "epsilon":
@@ -367,16 +384,16 @@ class MQLC(OffPolicyAlgorithm):
         agent_rewards = data.agent_rewards
         if agent_rewards is None:
             raise ValueError("the replay buffer must provide agent_rewards (use JointReplayBuffer)")
-        with th.no_grad():
+        with th.inference_mode():  # the targets: no graph, no version counters
             next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
             next_ind_max, next_greedy = next_ind.max(dim=-1)
             target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
-            next_glo = self.global_q_target(data.next_observations)  # (B, A^N)
-            next_glo = next_glo.gather(1, joint_index(next_greedy, self.n_actions).unsqueeze(1))
+            next_glo = self.policy.global_q_at(data.next_observations, next_greedy, target=True)  # (B, 1)
             target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
+        target_ind, target_glo = target_ind.clone(), target_glo.clone()  # usable outside inference mode
         ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
         ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
-        glo_taken = self.global_q(data.observations).gather(1, joint_index(actions, self.n_actions).unsqueeze(1))
+        glo_taken = self.policy.global_q_at(data.observations, actions)  # (B, 1)
         loss_ind = F.mse_loss(ind_taken, target_ind)
         loss_glo = F.mse_loss(glo_taken, target_glo)
         weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)
@@ -419,6 +436,7 @@ class MQLC(OffPolicyAlgorithm):
         progress_bar: bool = False,
     ) -> SelfMQLC:
         """Train for ``total_timesteps`` joint env steps (summed over the parallel envs)."""
+        check_int("total_timesteps", total_timesteps, 0)
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,

@@ -17,7 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from sb3_mqlc.cli_options import add_common_options, non_negative_int, positive_int
+from sb3_mqlc.cli_options import add_checkpoint_option, add_common_options, non_negative_int, positive_int
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
 
@@ -72,6 +73,7 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     )
     p.add_argument("--n-jobs", type=positive_int, default=1, help="trials run in parallel threads of this process")
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
+    add_checkpoint_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
     p.add_argument("--verbose", type=non_negative_int, default=0)
     p.set_defaults(func=cmd_tune)
@@ -99,6 +101,8 @@ def cmd_tune(args: argparse.Namespace) -> None:
         seed=args.seed,
         hyperparams=load_hyperparams(args.hyperparams),
         verbose=args.verbose,
+        checkpoint_every=args.checkpoint_every,
+        checkpoint_dir=str(out / CHECKPOINT_DIR),
     )
     study = st.create_study(
         storage,
@@ -112,6 +116,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
             study.set_user_attr(key, getattr(args, key))
         study.set_user_attr("n_eval_episodes", args.eval_episodes)
     print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
+    if args.checkpoint_every:
+        for number in st.requeue_interrupted_trials(study, out / CHECKPOINT_DIR):
+            print(f"trial {number} was interrupted: marked failed, its parameters queued to resume from its checkpoint")
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
     try:

@@ -44,7 +44,7 @@ def test_slurm_jobs_write_the_out_layout_skip_finished_runs_and_report_failures(
     exp = Experiment([*good, bad], tmp_path, title="slurm").run(backend=backend)
     assert len(backend.submitted) == 3 and len({job.split("_")[0] for job in backend.submitted}) == 1  # one array
     assert set(exp.results) == set(good) and list(exp.failures) == [bad]
-    assert "vehicles_count must be an integer >= 0" in exp.failures[bad]
+    assert "vehicles_count must be an integer in [0, 200], got -1" in exp.failures[bad]
     assert "vehicles_count must be" in (bad.run_dir(tmp_path) / "error.txt").read_text()
     for spec in good:  # the local backend's layout: runs/<row>/seed<k>/result.json
         result = json.loads((spec.run_dir(tmp_path) / "result.json").read_text())
