@@ -20,21 +20,27 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.common.obs_layout import ObservationLayout
+from sb3_mqlc.common.validation import check_choice
 from sb3_mqlc.envs.behaviors import driver_mix
 from sb3_mqlc.envs.compiled_sim import CompiledRoad, compiled_available, warn_fallback
 from sb3_mqlc.envs.config import SIMULATIONS, check_joint_action, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
 from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
-from sb3_mqlc.envs.scenarios import scenario_config
+from sb3_mqlc.envs.presets import PRESETS, resolve_config
 from sb3_mqlc.intent.weights import resolve_predictor
+
+TERMINATIONS = ("any", "first")
+"""``config["termination"]``: any AV's crash ends the episode, or only the first AV's (the authors' code)."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
     """Multi-agent highway with per-agent rewards and an any-crash end.
 
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"`` (Table 4 of the paper)
-    :param config: overrides of :meth:`default_config`; unknown keys raise ``ValueError``
+    :param config: overrides of :meth:`default_config`; unknown keys raise ``ValueError``;
+        ``"preset"`` (``"default"``, ``"paper"``, ``"paper-literal"``: :mod:`sb3_mqlc.envs.presets`)
+        is expanded first
     :param render_mode: ``None`` or ``"rgb_array"`` (headless) or ``"human"``
     """
 
@@ -45,7 +51,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
             raise TypeError(f"scenario must be a string (sparse, normal or dense), got {scenario!r}")
         if config is not None and not isinstance(config, dict):
             raise TypeError(f"config must be a dict of overrides or None, got {config!r} ({type(config).__name__})")
-        merged = {**scenario_config(scenario), **(config or {})}
+        merged = resolve_config(scenario, config)
         self.validate_config(merged)
         self.scenario = scenario
         super().__init__(config=merged, render_mode=render_mode)
@@ -55,6 +61,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         config = super().default_config()
         config.update(
             {
+                "preset": "default",  # sb3_mqlc.envs.presets: "default" | "paper" | "paper-literal"
                 "controlled_vehicles": 3,
                 "vehicles_count": 15,
                 "lanes_count": 6,
@@ -67,6 +74,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
                 "simulation": "compiled",  # "compiled" (compiled_sim) | "fast" (fast_sim) | "reference" (stock)
+                "termination": "any",  # "any" AV's crash ends the episode | "first": only AV 0's (authors' code)
                 "road_length": 10000.0,
                 "duration": 40,
                 "simulation_frequency": 15,
@@ -88,6 +96,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
         """Raise ``TypeError`` / ``ValueError`` naming the first bad field of ``config`` and what is
         allowed (:func:`sb3_mqlc.envs.config.validate_env_config`)."""
         validate_env_config(config, cls.default_config())
+        full = {**cls.default_config(), **config}
+        check_choice("termination", full["termination"], TERMINATIONS)
+        check_choice("preset", full["preset"], PRESETS)
 
     def configure(self, config: dict) -> None:
         super().configure(config)
@@ -265,9 +276,14 @@ class MultiAgentHighwayEnv(HighwayEnv):
         return float(rewards.sum())
 
     def _is_terminated(self) -> bool:
-        """The episode ends when any controlled vehicle crashes (or leaves the road, if configured)."""
-        offroad = self.config["offroad_terminal"] and any(not v.on_road for v in self.controlled_vehicles)
-        return bool(any(v.crashed for v in self.controlled_vehicles) or offroad)
+        """The episode ends when any controlled vehicle crashes (or leaves the road, if configured).
+
+        With ``termination="first"`` only the first controlled vehicle counts, as in the authors' code
+        (its ``_is_terminal`` tests ``self.vehicle.crashed``); crashed AVs then stay on the road, stopping.
+        """
+        ending = self.controlled_vehicles if self.config["termination"] == "any" else self.controlled_vehicles[:1]
+        offroad = self.config["offroad_terminal"] and any(not v.on_road for v in ending)
+        return bool(any(v.crashed for v in ending) or offroad)
 
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""

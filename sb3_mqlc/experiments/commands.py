@@ -36,6 +36,7 @@ from sb3_mqlc.cli_options import (
     positive_float,
     positive_int,
 )
+from sb3_mqlc.envs.presets import PRESETS
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
 
@@ -68,9 +69,52 @@ def _add_budget_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--curve-episodes", type=positive_int, default=3, help="episodes per periodic evaluation")
     p.add_argument("--n-envs", type=positive_int, default=1, help="parallel joint envs per run (DummyVecEnv)")
-    p.add_argument("--workers", type=positive_int, default=1, help="runs trained in parallel processes")
+    p.add_argument("--workers", type=positive_int, default=1, help="runs trained in parallel processes (local backend)")
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="traffic preset (sb3_mqlc.envs.presets), the same as --config '{\"preset\": ...}'",
+    )
+    _add_backend_args(p)
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     add_checkpoint_option(p)
+
+
+def _add_backend_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("cluster", "run each training run as a SLURM job (submitit); docs/experiments.md")
+    g.add_argument("--backend", default="local", choices=["local", "slurm"], help="where runs execute")
+    g.add_argument("--slurm-partition", help="SLURM partition (default: the cluster's default)")
+    g.add_argument("--slurm-time", type=int, default=240, help="time limit per job [min]")
+    g.add_argument("--slurm-mem-gb", type=float, default=4.0, help="memory per job [GB]")
+    g.add_argument("--slurm-cpus", type=int, default=1, help="CPUs per job")
+    g.add_argument("--slurm-array-parallelism", type=int, default=256, help="jobs of the array running at once")
+    g.add_argument("--slurm-setup", action="append", default=[], help="shell line run in each job first (repeat)")
+    g.add_argument(
+        "--slurm-option", action="append", default=[], metavar="KEY=VALUE", help="extra #SBATCH option (repeat)"
+    )
+
+
+def _backend(args: argparse.Namespace) -> Any:
+    from sb3_mqlc.experiments.backends import make_backend
+
+    if args.backend == "local":
+        return make_backend("local", workers=args.workers)
+    options = {}
+    for item in args.slurm_option:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--slurm-option must be KEY=VALUE, got {item!r}")
+        options[key] = value
+    return make_backend(
+        "slurm",
+        partition=args.slurm_partition,
+        timeout_min=args.slurm_time,
+        cpus_per_task=args.slurm_cpus,
+        mem_gb=args.slurm_mem_gb,
+        array_parallelism=args.slurm_array_parallelism,
+        setup=args.slurm_setup,
+        additional=options,
+    )
 
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
@@ -81,8 +125,18 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
         "n_envs": args.n_envs,
         "eval_points": args.eval_points,
         "curve_episodes": args.curve_episodes,
-        "config": args.config or {},
+        "config": _config(args),
     }
+
+
+def _config(args: argparse.Namespace) -> dict[str, Any]:
+    """``--config`` with ``--preset`` in it (``ValueError`` if the two name different presets)."""
+    config = dict(args.config or {})
+    if args.preset is not None:
+        if config.get("preset", args.preset) != args.preset:
+            raise ValueError(f"--preset {args.preset!r} contradicts --config's preset {config['preset']!r}")
+        config["preset"] = args.preset
+    return config
 
 
 def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:
@@ -105,9 +159,9 @@ def _run(runs: list, args: argparse.Namespace, title: str) -> None:
 
     exp = Experiment(
         runs, Path(args.out), title=title, command=_command_line(), checkpoint_every=args.checkpoint_every
-    ).run(workers=args.workers)
+    ).run(backend=_backend(args))
     print(exp.markdown())
-    print(f"wrote {args.out}/table.md, episodes.csv, curves.csv, curves.png")
+    print(f"wrote {args.out}/table.md, stats.md, stats.json, episodes.csv, curves.csv, curves.png")
     if exp.failures:
         raise SystemExit(f"{len(exp.failures)} run(s) failed; see error.txt in their run folders")
 
@@ -313,6 +367,25 @@ def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+# ---- stats (IQM, probability of improvement) -------------------------------------------------
+def cmd_stats(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.report import write_stats
+
+    for folder in args.dirs:
+        print(f"{folder}:\n{write_stats(folder, reference=args.reference)}")
+        print(f"wrote {folder}/stats.md and stats.json")
+
+
+def add_stats_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "stats", help="(re)write stats.md / stats.json of experiment folders from their episodes.csv"
+    )
+    p.add_argument("dirs", nargs="+", help="experiment folders (each with an episodes.csv)")
+    p.add_argument("--reference", default="MQLC", help="the row whose probability of improvement is computed")
+    p.set_defaults(func=cmd_stats)
+    return p
+
+
 def add_experiment_parsers(subparsers: Any) -> None:
     """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
     for add in (
@@ -323,5 +396,6 @@ def add_experiment_parsers(subparsers: Any) -> None:
         add_urgency_parser,
         add_record_parser,
         add_table_parser,
+        add_stats_parser,
     ):
         add(subparsers)
