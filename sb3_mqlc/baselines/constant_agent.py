@@ -8,17 +8,17 @@ traffic "all FASTER" and "all IDLE" score above every learned row at small budge
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sb3_mqlc.baselines.random_agent import ScriptedAgent
 
 META_ACTIONS = ("LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER")
 """highway-env's ``DiscreteMetaAction`` names, by index."""
 
 
-class ConstantAgent:
+class ConstantAgent(ScriptedAgent):
     """The joint action ``(a, a, ..., a)`` whatever the observation.
 
     :param n_agents: N, the number of controlled vehicles
@@ -41,22 +41,11 @@ class ConstantAgent:
         nvec = np.asarray(env.action_space.nvec)
         return cls(int(nvec.size), action, int(nvec[0]))
 
-    def learn(self, total_timesteps: int = 0, callback: Any = None, **_: Any) -> ConstantAgent:
-        """Nothing to learn; returns self."""
-        return self
-
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> tuple[np.ndarray, None]:
         """``(N,)`` copies of the action for one joint observation, ``(B, N)`` for a batch."""
-        obs = np.asarray(observation)
-        batch = obs.shape[:-3] if obs.ndim >= 3 else ()
-        return np.full((*batch, self.n_agents), self.action, dtype=np.int64), None
+        return np.full(self._joint_shape(observation), self.action, dtype=np.int64), None
 
-    def save(self, path: str | Path) -> None:
-        data = {"n_agents": self.n_agents, "action": self.action, "n_actions": self.n_actions}
-        Path(path).write_text(json.dumps(data))
-
-    @classmethod
-    def load(cls, path: str | Path, **_: Any) -> ConstantAgent:
-        return cls(**json.loads(Path(path).read_text()))
+    def _settings(self) -> dict[str, Any]:
+        return {"n_agents": self.n_agents, "action": self.action, "n_actions": self.n_actions}

@@ -8,14 +8,45 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sb3_mqlc.common.joint_actions import N_ACTIONS
 
+if TYPE_CHECKING:  # typing.Self needs Python 3.11; only the type checker reads it
+    from typing_extensions import Self
 
-class RandomAgent:
+
+class ScriptedAgent:
+    """What every untrained row shares: no-op ``learn``, the batch shape of ``predict``, JSON
+    ``save`` / ``load`` of the constructor arguments (:meth:`_settings`).
+    """
+
+    n_agents: int
+    num_timesteps: int = 0
+
+    def learn(self, total_timesteps: int = 0, callback: Any = None, **_: Any) -> ScriptedAgent:
+        """Nothing to learn; returns self."""
+        return self
+
+    def _joint_shape(self, observation: np.ndarray) -> tuple[int, ...]:
+        """``(N,)`` for one joint ``(N, V, F)`` observation, ``(B, N)`` for a batch of them."""
+        obs = np.asarray(observation)
+        return (*(obs.shape[:-3] if obs.ndim >= 3 else ()), self.n_agents)
+
+    def _settings(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self._settings()))
+
+    @classmethod
+    def load(cls, path: str | Path, **_: Any) -> Self:
+        return cls(**json.loads(Path(path).read_text()))
+
+
+class RandomAgent(ScriptedAgent):
     """Uniformly random joint actions, ``(N,)`` from a ``(N, V, F)`` observation (seeded).
 
     :param n_agents: N, the number of controlled vehicles
@@ -36,21 +67,11 @@ class RandomAgent:
         nvec = np.asarray(env.action_space.nvec)
         return cls(int(nvec.size), int(nvec[0]), seed)
 
-    def learn(self, total_timesteps: int = 0, callback: Any = None, **_: Any) -> RandomAgent:
-        """Nothing to learn; returns self."""
-        return self
-
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> tuple[np.ndarray, None]:
         """Random actions, ``(N,)`` for one joint observation, ``(B, N)`` for a batch."""
-        obs = np.asarray(observation)
-        batch = obs.shape[:-3] if obs.ndim >= 3 else ()
-        return self.rng.integers(0, self.n_actions, size=(*batch, self.n_agents)), None
+        return self.rng.integers(0, self.n_actions, size=self._joint_shape(observation)), None
 
-    def save(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps({"n_agents": self.n_agents, "n_actions": self.n_actions, "seed": self.seed}))
-
-    @classmethod
-    def load(cls, path: str | Path, **_: Any) -> RandomAgent:
-        return cls(**json.loads(Path(path).read_text()))
+    def _settings(self) -> dict[str, Any]:
+        return {"n_agents": self.n_agents, "n_actions": self.n_actions, "seed": self.seed}
