@@ -2,7 +2,8 @@
 # The "why driving fast" controls of docs/results.md: DQN on normal / paper traffic at the grid's
 # budget (100 000 joint steps, 50 evaluation episodes, the same seeds), with one thing changed each:
 # the discount (0.95, 0.99 instead of the paper's 0.8), the reward's speed term (high_speed_reward
-# 0 instead of 0.4), the blind spot (see_behind); beside them, on the other core, MQLC at gamma 0.95.
+# 0 instead of 0.4), the blind spot (see_behind); then QCOMBO and VDN at gamma 0.95; beside them, on
+# the other core, MQLC at gamma 0.95 and 0.99.
 # Usage: bash scripts/why_fast.sh [out]   (default runs/rerun/why-fast); rerunning skips finished runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,6 +18,9 @@ run() { .venv/bin/sb3-mqlc compare "${COMMON[@]}" "$@"; }
   run --algos dqn --hyperparams scripts/why_fast/dqn-gamma0.99.yaml --out "$OUT/dqn-gamma0.99"
   run --algos dqn --config '{"high_speed_reward": 0.0}' --out "$OUT/dqn-no-speed-reward"
   run --algos dqn --config '{"see_behind": true}' --out "$OUT/dqn-see-behind"
+  run --algos qcombo --hyperparams scripts/why_fast/qcombo-gamma0.95.yaml --out "$OUT/qcombo-gamma0.95"
+  run --algos vdn --hyperparams scripts/why_fast/vdn-gamma0.95.yaml --out "$OUT/vdn-gamma0.95"
 ) &
 run --algos mqlc --hyperparams scripts/why_fast/mqlc-gamma0.95.yaml --out "$OUT/mqlc-gamma0.95"
+run --algos mqlc --hyperparams scripts/why_fast/mqlc-gamma0.99.yaml --out "$OUT/mqlc-gamma0.99"
 wait

@@ -1,0 +1,2 @@
+qcombo:
+  gamma: 0.95
