@@ -28,6 +28,9 @@ def test_legacy_model_loads_with_the_saved_predictions(name):
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], expected[f"{name}_actions"])
     with th.no_grad():
         q_values = model.policy.individual_q_values(th.as_tensor(obs)).numpy()
-    np.testing.assert_array_equal(q_values, expected[f"{name}_q"])
+    # not bit-equal across machines: the saved values came from another CPU, and torch's float32
+    # matmul kernels (AVX2 or AVX-512, their accumulation order) differ in the last bit (seen: 3e-8);
+    # a parameter loaded into the wrong place moves them by orders of magnitude more
+    np.testing.assert_allclose(q_values, expected[f"{name}_q"], rtol=1e-5, atol=1e-6)
     model.learn(10, reset_num_timesteps=False)  # the optimiser state and schedules restored too
     assert model.num_timesteps >= int(expected[f"{name}_num_timesteps"]) + 10
