@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sb3_mqlc.baselines.constant_agent import ConstantAgent
+from sb3_mqlc.baselines.constant_agent import META_ACTIONS, ConstantAgent
 from sb3_mqlc.cli import main
 from sb3_mqlc.experiments.discount import agent_rewards_trace, discounted_returns, policy_values
 from sb3_mqlc.experiments.metrics import as_policy, run_episode
+from sb3_mqlc.experiments.protocol import eval_seeds
 from tests.helpers import TINY_JSON, make_tiny_env
 
 
@@ -73,7 +74,8 @@ def test_discount_control_ranks_the_constant_policies_and_a_saved_model(tmp_path
     # gamma = 1 is the evaluation reward over the agents: the same episodes as the runner's
     slower = next(line for line in rows if line.startswith("| all SLOWER"))
     env = make_tiny_env()
-    rewards = [run_episode(env, as_policy(ConstantAgent(2, 4)), seed).reward for seed in (1_000_000, 1_000_001)]
+    slower_policy = as_policy(ConstantAgent(2, META_ACTIONS.index("SLOWER")))
+    rewards = [run_episode(env, slower_policy, seed).reward for seed in eval_seeds(2)]
     assert f"{np.mean(rewards) / 2:.2f} ±" in slower.split("|")[3]
     bad = _script("discount_control.py", "--config", TINY_JSON, "--model", "no-separator")
     assert bad.returncode != 0 and "LABEL=ALGO:PATH" in bad.stderr
