@@ -29,16 +29,20 @@ Outcome = tuple[Any, "dict[str, Any] | None", "str | None"]
 BACKENDS = ("local", "slurm")
 
 
-def run_job(spec: Any, out: str, position: int | None = None, checkpoint_every: int | None = None) -> Outcome:
+def run_job(
+    spec: Any, out: str, position: int | None = None, checkpoint_every: int | None = None, keep_best: bool = False
+) -> Outcome:
     """Run one spec and catch its error: what a worker process or a SLURM job executes.
 
     :param checkpoint_every: joint env steps between the run's checkpoints (``None``: none); a
         resubmitted run resumes from its latest one (:func:`~sb3_mqlc.experiments.runner.run_one`)
+    :param keep_best: also evaluate the run's best curve point (:func:`~sb3_mqlc.experiments.runner.run_one`)
     """
     from sb3_mqlc.experiments.runner import run_one
 
     try:
-        return spec, run_one(spec, out, position=position, checkpoint_every=checkpoint_every), None
+        result = run_one(spec, out, position=position, checkpoint_every=checkpoint_every, keep_best=keep_best)
+        return spec, result, None
     except Exception:  # noqa: BLE001 - one failed run must not stop the others
         return spec, None, traceback.format_exc()
 
@@ -56,11 +60,13 @@ class LocalBackend:
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
 
-    def run(self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None) -> Iterator[Outcome]:
+    def run(
+        self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None, keep_best: bool = False
+    ) -> Iterator[Outcome]:
         """Yield the outcome of every spec as it finishes."""
         if self.workers == 1:
             for spec in specs:
-                yield run_job(spec, str(out), None, checkpoint_every)
+                yield run_job(spec, str(out), None, checkpoint_every, keep_best)
             return
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -68,7 +74,7 @@ class LocalBackend:
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
             futures = [
-                pool.submit(run_job, spec, str(out), 1 + i % self.workers, checkpoint_every)
+                pool.submit(run_job, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
                 for i, spec in enumerate(specs)
             ]
             for future in as_completed(futures):
@@ -127,7 +133,9 @@ class SlurmBackend:
         executor.update_parameters(**params)
         return executor
 
-    def run(self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None) -> Iterator[Outcome]:
+    def run(
+        self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None, keep_best: bool = False
+    ) -> Iterator[Outcome]:
         """Submit every spec as one job of an array; yield each outcome as its job ends."""
         import time
 
@@ -135,7 +143,9 @@ class SlurmBackend:
             return
         out_arg = str(Path(out).resolve())
         n = len(specs)
-        jobs = self.executor(out).map_array(run_job, list(specs), [out_arg] * n, [None] * n, [checkpoint_every] * n)
+        jobs = self.executor(out).map_array(
+            run_job, list(specs), [out_arg] * n, [None] * n, [checkpoint_every] * n, [keep_best] * n
+        )
         self.submitted += [job.job_id for job in jobs]
         print(f"submitted {len(jobs)} SLURM job(s) {jobs[0].job_id.split('_')[0]}: logs under {Path(out) / 'slurm'}")
         waiting = dict(zip(jobs, specs))

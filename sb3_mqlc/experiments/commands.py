@@ -78,6 +78,12 @@ def _add_budget_args(p: argparse.ArgumentParser) -> None:
     _add_backend_args(p)
     p.add_argument("--hyperparams", help="YAML mapping algo name -> keyword arguments (applies to that algo)")
     add_checkpoint_option(p)
+    p.add_argument(
+        "--keep-best",
+        action="store_true",
+        help="also evaluate each run's best curve point (chosen on the curve seeds) on the final evaluation "
+        "seeds, like SB3's EvalCallback(best_model_save_path); a second table in table.md, best_model.zip per run",
+    )
 
 
 def _add_backend_args(p: argparse.ArgumentParser) -> None:
@@ -158,7 +164,12 @@ def _run(runs: list, args: argparse.Namespace, title: str) -> None:
     from sb3_mqlc.experiments.runner import Experiment
 
     exp = Experiment(
-        runs, Path(args.out), title=title, command=_command_line(), checkpoint_every=args.checkpoint_every
+        runs,
+        Path(args.out),
+        title=title,
+        command=_command_line(),
+        checkpoint_every=args.checkpoint_every,
+        keep_best=args.keep_best,
     ).run(backend=_backend(args))
     print(exp.markdown())
     print(f"wrote {args.out}/table.md, stats.md, stats.json, episodes.csv, curves.csv, curves.png")

@@ -5,6 +5,9 @@ from __future__ import annotations
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use seeds from here on; training seeds are small integers below it."""
 
+CURVE_SEED_OFFSET = EVAL_SEED_OFFSET + 500_000
+"""Seeds of the periodic (training-curve) evaluations: disjoint from training and final seeds."""
+
 
 def eval_seeds(n_episodes: int, offset: int = EVAL_SEED_OFFSET) -> list[int]:
     """The fixed seeds of ``n_episodes`` evaluation episodes."""

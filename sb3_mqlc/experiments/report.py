@@ -11,7 +11,10 @@ Functions of finished results (``{spec: result}``, ``spec`` a
   reward's interquartile mean with its stratified-bootstrap 95 % CI and, where an MQLC row is
   present, the probability that a random MQLC run scores a higher reward than a random run of
   the row (:mod:`sb3_mqlc.experiments.stats`);
-- ``stats.json`` / ``stats.md``: the same statistics for Length, Speed and Reward, per row.
+- ``stats.json`` / ``stats.md``: the same statistics for Length, Speed and Reward, per row;
+- with ``--keep-best`` (results with a ``best`` entry): a second table in ``table.md`` for each
+  run's best curve point's model on the same final evaluation seeds, and ``episodes_best.csv``,
+  ``stats_best.json``, ``stats_best.md`` for it.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
+from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, EVAL_SEED_OFFSET
 from sb3_mqlc.experiments.stats import (
     format_ci,
     format_interval,
@@ -148,6 +151,46 @@ def markdown_table(
     return "\n".join(lines) + "\n"
 
 
+def best_results(results: Results) -> dict[Any, dict[str, Any]]:
+    """The runs that kept their best curve point, with that model's final evaluation as their episodes."""
+    return {spec: {**r, "episodes": r["best"]["episodes"]} for spec, r in results.items() if r.get("best")}
+
+
+def best_markdown(results: Results, rows: Sequence[str], title: str = "Comparison", specs: Sequence[Any] = ()) -> str:
+    """The table of the best curve points (``""`` if no run kept one), with where each was chosen."""
+    best = best_results(results)
+    if not best:
+        return ""
+    table = markdown_table(best, [r for r in rows if row_results(best, r)], (), f"{title}: best curve point", "", specs)
+    chosen = [
+        f"{row} " + ", ".join(str(r["best"]["joint_steps"]) for r in row_results(best, row))
+        for row in rows
+        if row_results(best, row)
+    ]
+    note = (
+        "Each run's model at its best curve point (the highest mean reward on the curve seeds "
+        f"{CURVE_SEED_OFFSET}+, the final model included; chosen on those seeds only), evaluated on the "
+        "same final evaluation seeds as the table above. Chosen at joint step, per training seed: "
+        + "; ".join(chosen)
+        + "."
+    )
+    return table + "\n" + note + "\n"
+
+
+def full_markdown(
+    results: Results,
+    rows: Sequence[str],
+    failed_rows: Sequence[str] = (),
+    title: str = "Comparison",
+    command: str = "",
+    specs: Sequence[Any] = (),
+) -> str:
+    """``table.md``: :func:`markdown_table`, then :func:`best_markdown` where runs kept their best point."""
+    table = markdown_table(results, rows, failed_rows, title, command, specs)
+    best = best_markdown(results, rows, title, specs)
+    return table + ("\n" + best if best else "")
+
+
 def stats_markdown(stats: dict[str, Any], reference: str = REFERENCE_ROW) -> str:
     """``stats.md``: per row, for Length, Speed and Reward: mean ± t, IQM [CI], P(reference >) [CI]."""
     key = f"p_{reference.lower()}_better"
@@ -219,11 +262,17 @@ def write_report(
     """Write episodes.csv, curves.csv, table.md, stats.json, stats.md under ``out``; returns table.md."""
     write_episodes_csv(results, out / "episodes.csv")
     write_curves_csv(results, out / "curves.csv")
-    table = markdown_table(results, rows, failed_rows, title, command, specs)
+    table = full_markdown(results, rows, failed_rows, title, command, specs)
     (out / "table.md").write_text(table)
     stats = _json_safe(row_stats(results, rows))
     (out / "stats.json").write_text(json.dumps(stats, indent=1))
     (out / "stats.md").write_text(stats_markdown(stats))
+    best = best_results(results)
+    if best:
+        write_episodes_csv(best, out / "episodes_best.csv")
+        best_stats = _json_safe(row_stats(best, [r for r in rows if row_results(best, r)]))
+        (out / "stats_best.json").write_text(json.dumps(best_stats, indent=1))
+        (out / "stats_best.md").write_text(stats_markdown(best_stats))
     return table
 
 

@@ -15,11 +15,20 @@ experiment folder gets ``episodes.csv``, ``curves.csv``, ``table.md``, ``stats.j
 :mod:`sb3_mqlc.experiments.stats`) and ``curves.png``: mean reward over the training seeds with a
 min-max band, one line per row; every point of every curve is evaluated on the same
 ``curve_episodes`` fixed seeds (1 500 000, ...).
+
+With ``keep_best`` a run also keeps the model of its best curve point (the highest mean reward on
+the curve seeds, the final model included), as SB3's ``EvalCallback(best_model_save_path=...)``
+does, and evaluates it on the same final evaluation seeds as the final model: the selection uses
+the curve seeds only, so its score on the disjoint evaluation seeds is not biased by the choice.
+The result gets a ``best`` entry, the run folder ``best_model.zip``, and the report a second table
+(:func:`~sb3_mqlc.experiments.report.write_report`).
 """
 
 from __future__ import annotations
 
+import copy
 import json
+import math
 import os
 import re
 import shutil
@@ -36,12 +45,13 @@ from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, r
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.backends import LocalBackend, SlurmBackend
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
-from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, check_training_seed, eval_seeds
+from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, check_training_seed, eval_seeds
 from sb3_mqlc.experiments.report import combined_table as _combined_table
-from sb3_mqlc.experiments.report import markdown_table, seed_means, write_curves_csv, write_episodes_csv, write_report
+from sb3_mqlc.experiments.report import full_markdown, seed_means, write_curves_csv, write_episodes_csv, write_report
 from sb3_mqlc.experiments.stats import format_ci, mean_ci
 
 __all__ = [
+    "CURVE_SEED_OFFSET",
     "Experiment",
     "RunSpec",
     "combined_table",
@@ -55,9 +65,6 @@ __all__ = [
     "write_curves_csv",
     "write_episodes_csv",
 ]
-
-CURVE_SEED_OFFSET = EVAL_SEED_OFFSET + 500_000
-"""Seeds of the periodic (training-curve) evaluations: disjoint from training and final seeds."""
 
 RESULT_FILE = "result.json"
 
@@ -148,12 +155,38 @@ def curve_seeds(spec: RunSpec) -> list[int]:
     return eval_seeds(spec.curve_episodes, offset=CURVE_SEED_OFFSET) if spec.curve_episodes > 0 else []
 
 
+@dataclass
+class BestModel:
+    """The parameters of the curve point with the highest mean reward so far (first one on a tie).
+
+    What SB3's ``EvalCallback(best_model_save_path=...)`` keeps on disk, kept in memory (and in the
+    run's checkpoints): ``model.get_parameters()`` at that point, restored with ``set_parameters``.
+    """
+
+    joint_steps: int = -1
+    curve_reward: float = -math.inf
+    parameters: dict[str, Any] | None = None
+
+    def offer(self, model: Any, point: dict[str, float]) -> None:
+        """Keep ``model``'s parameters if ``point`` (its curve evaluation) beats the best so far."""
+        if point["reward"] > self.curve_reward:
+            self.joint_steps, self.curve_reward = int(point["joint_steps"]), float(point["reward"])
+            self.parameters = copy.deepcopy(model.get_parameters())
+
+
 def _make_callback(
-    eval_env: Any, spec: RunSpec, steps_per_joint: int, curve: list, position: int | None, next_eval: int = 0
+    eval_env: Any,
+    spec: RunSpec,
+    steps_per_joint: int,
+    curve: list,
+    position: int | None,
+    next_eval: int = 0,
+    best: BestModel | None = None,
 ):
     """An SB3 callback: periodic evaluation on fixed seeds (the curve) and a joint-step progress bar.
 
     ``next_eval``: the joint step of the next evaluation (0 for a new run; a resumed run's from its checkpoint).
+    ``best``: offered every curve point (``keep_best``).
     """
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm.auto import tqdm
@@ -178,6 +211,8 @@ def _make_callback(
         def _evaluate_if_due(self, joint: int) -> None:
             if spec.eval_points > 0 and joint >= self.next_eval and self.next_eval < spec.joint_steps:
                 curve.append(_summary_point(joint, evaluate(self.model, eval_env, seeds)))
+                if best is not None:
+                    best.offer(self.model, curve[-1])
                 self.next_eval += every
 
         def _on_step(self) -> bool:
@@ -200,18 +235,23 @@ def run_one(
     position: int | None = None,
     save_model: bool = True,
     checkpoint_every: int | None = None,
+    keep_best: bool = False,
 ) -> dict[str, Any]:
     """Train and evaluate one run (or load it if it has finished before); returns its result.
 
     :param checkpoint_every: joint env steps between checkpoints (``None``: none) under
         ``<run_dir>/checkpoints``; an unfinished run with a checkpoint resumes from it (exactly:
         :mod:`sb3_mqlc.common.checkpoint`), the checkpoints are deleted once ``result.json`` is written
+    :param keep_best: also evaluate the model of the best curve point on the final evaluation seeds
+        (the module docstring); needs ``spec.eval_points >= 1``
     """
     import gymnasium as gym
     import torch
 
     from sb3_mqlc.envs import make_joint_vec_env, register_envs
 
+    if keep_best:
+        check_keep_best(spec, out)
     done = load_result(spec, out)
     if done is not None:
         return done
@@ -228,6 +268,7 @@ def run_one(
     eval_env = gym.make("MultiAgentHighway-v0", scenario=spec.scenario, config=env_config)
     model = algo.build(venv, seed, dict(spec.hyperparams))
     curve: list[dict[str, float]] = []
+    best = BestModel() if keep_best else None
     checkpoints = run_dir / CHECKPOINT_DIR
     start = time.time()
     done_seconds = 0.0
@@ -237,13 +278,16 @@ def run_one(
         if resumed is not None:
             curve.extend(resumed.extra["curve"])
             done_seconds = resumed.extra["train_seconds"]
+            if best is not None:
+                _resume_best(best, resumed.extra, resumed.path)
         callback = _make_callback(
-            eval_env, spec, steps_per_joint, curve, position, resumed.extra["next_eval"] if resumed else 0
+            eval_env, spec, steps_per_joint, curve, position, resumed.extra["next_eval"] if resumed else 0, best
         )
 
         def checkpoint_state() -> dict[str, Any]:
             seconds = done_seconds + time.time() - start
-            return {"curve": list(curve), "next_eval": callback.next_eval, "train_seconds": seconds}
+            state = {"curve": list(curve), "next_eval": callback.next_eval, "train_seconds": seconds}
+            return state if best is None else {**state, "best": copy.deepcopy(best.__dict__)}
 
         learn_with_checkpoints(
             model,
@@ -267,6 +311,8 @@ def run_one(
         curve.append(last)
     if save_model and algo.trainable:
         model.save(run_dir / "model.zip")
+    if best is not None:
+        best_result = _evaluate_best(model, eval_env, spec, best, curve[-1], episodes, run_dir, save_model)
     venv.close()
     eval_env.close()
     result = {
@@ -283,11 +329,73 @@ def run_one(
         "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
         "torch_threads": torch.get_num_threads(),
     }
+    if best is not None:
+        result["best"] = best_result
     tmp = run_dir / (RESULT_FILE + ".tmp")
     tmp.write_text(json.dumps(result, indent=1))
     os.replace(tmp, run_dir / RESULT_FILE)
     shutil.rmtree(checkpoints, ignore_errors=True)
     return result
+
+
+def check_keep_best(spec: RunSpec, out: str | Path) -> None:
+    """``ValueError`` where ``keep_best`` cannot be honoured: no curve, or a result finished without it."""
+    if spec.eval_points < 1:
+        raise ValueError(
+            f"keep_best chooses the model on the curve's evaluations: it needs eval_points >= 1, got {spec.eval_points}"
+        )
+    done = load_result(spec, out)
+    if done is not None and "best" not in done:
+        raise ValueError(
+            f"{spec.run_dir(out) / RESULT_FILE} was finished without keep_best, so its best model is unknown: "
+            "delete that run to retrain it, or run without --keep-best"
+        )
+
+
+def _resume_best(best: BestModel, extra: dict[str, Any], path: Path) -> None:
+    if "best" not in extra:
+        raise ValueError(
+            f"checkpoint {path} was written without keep_best: its curve's best model is unknown; "
+            "delete the checkpoints to retrain the run, or run without --keep-best"
+        )
+    best.__dict__.update(extra["best"])
+
+
+def _evaluate_best(
+    model: Any,
+    eval_env: Any,
+    spec: RunSpec,
+    best: BestModel,
+    last: dict[str, float],
+    final_episodes: list[EpisodeMetrics],
+    run_dir: Path,
+    save_model: bool,
+) -> dict[str, Any]:
+    """The ``best`` entry of a result: where the best curve point was, its episodes on the final seeds.
+
+    The final model (its curve point ``last``) competes too; when it wins, or for an untrained
+    policy, its final evaluation is the best model's. Otherwise ``model`` gets the best parameters
+    (after the final model was evaluated and saved) and is evaluated on the same final seeds.
+    """
+    if not get_algo(spec.algo).trainable:  # nothing changed during "training": the policy is its own best
+        best.joint_steps, best.curve_reward = int(last["joint_steps"]), float(last["reward"])
+    else:
+        best.offer(model, last)
+    if best.joint_steps == int(last["joint_steps"]):
+        episodes = final_episodes
+        if save_model and (run_dir / "model.zip").exists():
+            shutil.copyfile(run_dir / "model.zip", run_dir / "best_model.zip")
+    else:
+        model.set_parameters(best.parameters, exact_match=True, device=model.device)
+        episodes = evaluate(model, eval_env, eval_seeds(spec.eval_episodes))
+        if save_model:
+            model.save(run_dir / "best_model.zip")
+    return {
+        "joint_steps": best.joint_steps,
+        "curve_reward": best.curve_reward,
+        "episodes": [e.as_dict() for e in episodes],
+        "final": _summary_point(best.joint_steps, episodes),
+    }
 
 
 # --------------------------------------------------------------------------------------------
@@ -301,6 +409,7 @@ class Experiment:
     :param command: the command line that made it (written above the table)
     :param checkpoint_every: joint env steps between a run's checkpoints (``None``: none); an
         interrupted run resumes from its last one
+    :param keep_best: every run also evaluates its best curve point's model (:func:`run_one`)
     """
 
     runs: list[RunSpec]
@@ -308,6 +417,7 @@ class Experiment:
     title: str = "Comparison"
     command: str = ""
     checkpoint_every: int | None = None
+    keep_best: bool = False
     results: dict[RunSpec, dict[str, Any]] = field(default_factory=dict)
     failures: dict[RunSpec, str] = field(default_factory=dict)
 
@@ -337,7 +447,9 @@ class Experiment:
             disable=not todo,
             mininterval=1.0 if sys.stderr.isatty() else 30.0,
         )
-        for outcome in backend.run(todo, self.out, checkpoint_every=self.checkpoint_every):
+        if self.keep_best:
+            self._check_keep_best()
+        for outcome in backend.run(todo, self.out, checkpoint_every=self.checkpoint_every, keep_best=self.keep_best):
             self._collect(*outcome)
             overall.update()
         overall.close()
@@ -350,6 +462,11 @@ class Experiment:
         for spec, error in self.failures.items():
             print(f"run {spec.row} seed {spec.seed} failed:\n{error}", file=sys.stderr)
         return self
+
+    def _check_keep_best(self) -> None:
+        """Refuse ``keep_best`` before any run starts where it cannot be honoured (no curve, old results)."""
+        for spec in self.runs:
+            check_keep_best(spec, self.out)
 
     def _collect(self, spec: RunSpec, result: dict[str, Any] | None, error: str | None) -> None:
         if result is not None:
@@ -385,9 +502,10 @@ class Experiment:
             plot_curves(curves, self.out / "curves.png", title=self.title, finals=finals)
 
     def markdown(self) -> str:
-        """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds, IQM, P(MQLC >)."""
+        """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds, IQM, P(MQLC >)
+        (and the best curve points' table where the runs kept them): what ``table.md`` holds."""
         failed = [spec.row for spec in self.failures]
-        return markdown_table(self.results, self.rows(), failed, self.title, self.command, self.runs)
+        return full_markdown(self.results, self.rows(), failed, self.title, self.command, self.runs)
 
 
 def comparison(
