@@ -14,7 +14,7 @@ import torch as th
 from sb3_mqlc.cli import build_parser
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.envs import make_joint_vec_env
-from sb3_mqlc.experiments.algos import get_algo
+from sb3_mqlc.experiments.algos import ALGOS, get_algo
 from sb3_mqlc.experiments.metrics import evaluate
 from sb3_mqlc.experiments.protocol import eval_seeds
 from sb3_mqlc.experiments.runner import (
@@ -145,3 +145,20 @@ def test_keep_best_option_of_the_experiment_commands():
     for command in (["compare"], ["ablate"], ["sweep", "--param", "reg_coef", "--values", "0.1"], ["predictors"]):
         assert build_parser().parse_args([*command, "--out", "x", "--keep-best"]).keep_best is True
         assert build_parser().parse_args([*command, "--out", "x"]).keep_best is False
+
+
+@pytest.mark.parametrize("name", sorted(n for n in ALGOS if get_algo(n).trainable))
+def test_every_trainable_row_restores_its_kept_parameters(name):
+    """What keep_best does to every learned row: ``get_parameters`` kept, ``set_parameters`` exact."""
+    algo = get_algo(name)
+    config = algo.make_env_config(dict(TINY))
+    model = algo.build(make_joint_vec_env("sparse", seed=0, config=config), 0, {})
+    best = BestModel()
+    best.offer(model, {"joint_steps": 0, "reward": 0.0})
+    policy = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    with th.no_grad():
+        for parameter in model.policy.parameters():
+            parameter.add_(1.0)
+    model.set_parameters(best.parameters, exact_match=True, device=model.device)
+    for key, value in model.policy.state_dict().items():
+        assert th.equal(value, policy[key]), key
