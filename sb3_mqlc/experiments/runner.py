@@ -17,9 +17,11 @@ min-max band, one line per row; every point of every curve is evaluated on the s
 ``curve_episodes`` fixed seeds (1 500 000, ...).
 
 With ``keep_best`` a run also keeps the model of its best curve point (the highest mean reward on
-the curve seeds, the final model included), as SB3's ``EvalCallback(best_model_save_path=...)``
-does, and evaluates it on the same final evaluation seeds as the final model: the selection uses
-the curve seeds only, so its score on the disjoint evaluation seeds is not biased by the choice.
+the curve seeds among the trained points, the final model included; the untrained model at step 0
+is not a candidate), as SB3's ``EvalCallback(best_model_save_path=...)`` does (its first
+evaluation comes after ``eval_freq`` steps), and evaluates it on the same final evaluation seeds
+as the final model: the selection uses the curve seeds only, so its score on the disjoint
+evaluation seeds is not biased by the choice.
 The result gets a ``best`` entry, the run folder ``best_model.zip``, and the report a second table
 (:func:`~sb3_mqlc.experiments.report.write_report`).
 """
@@ -211,7 +213,7 @@ def _make_callback(
         def _evaluate_if_due(self, joint: int) -> None:
             if spec.eval_points > 0 and joint >= self.next_eval and self.next_eval < spec.joint_steps:
                 curve.append(_summary_point(joint, evaluate(self.model, eval_env, seeds)))
-                if best is not None:
+                if best is not None and joint > 0:  # the untrained model is on the curve, not a candidate
                     best.offer(self.model, curve[-1])
                 self.next_eval += every
 

@@ -49,8 +49,8 @@ KEY = "individual_q.q_net.1.weight"
 
 
 def first_best(curve: list[dict[str, float]]) -> dict[str, float]:
-    """The curve point with the highest reward, the first one on a tie (what keep_best keeps)."""
-    return max(curve, key=lambda p: (p["reward"], -p["joint_steps"]))
+    """The trained curve point with the highest reward, the first one on a tie (what keep_best keeps)."""
+    return max((p for p in curve if p["joint_steps"] > 0), key=lambda p: (p["reward"], -p["joint_steps"]))
 
 
 def test_keep_best_keeps_the_best_curve_point_and_leaves_the_final_model_alone(tmp_path):
@@ -59,6 +59,7 @@ def test_keep_best_keeps_the_best_curve_point_and_leaves_the_final_model_alone(t
     assert "best" not in plain
     assert kept["curve"] == plain["curve"] and kept["episodes"] == plain["episodes"]  # same training, same final
     best = kept["best"]
+    assert kept["curve"][0]["joint_steps"] == 0 and best["joint_steps"] > 0  # the untrained model never competes
     chosen = first_best(kept["curve"])
     assert best["joint_steps"] == chosen["joint_steps"] and best["curve_reward"] == chosen["reward"]
     assert len(best["episodes"]) == SPEC.eval_episodes
