@@ -169,7 +169,8 @@ def best_markdown(results: Results, rows: Sequence[str], title: str = "Compariso
     ]
     note = (
         "Each run's model at its best curve point (the highest mean reward on the curve seeds "
-        f"{CURVE_SEED_OFFSET}+, the final model included; chosen on those seeds only), evaluated on the "
+        f"{CURVE_SEED_OFFSET}+ among the trained points, the final model included; chosen on those seeds "
+        "only), evaluated on the "
         "same final evaluation seeds as the table above. Chosen at joint step, per training seed: "
         + "; ".join(chosen)
         + "."
