@@ -33,6 +33,6 @@ def test_a_run_is_the_same_after_other_runs_in_this_process_and_in_a_spawned_wor
     for spec in SPECS:
         assert inline.results[spec]["curve"] == spawned.results[spec]["curve"], spec.row
         assert inline.results[spec]["episodes"] == spawned.results[spec]["episodes"], spec.row
-    # and the runs did train: the two MQLC seeds part after the untrained point
+    # not a vacuous comparison: the two seeds end with different policies
     first, second = (inline.results[s]["episodes"] for s in SPECS)
     assert first != second
