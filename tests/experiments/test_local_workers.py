@@ -9,12 +9,12 @@ a run depends on its seed alone, not on what the process ran before it.
 from __future__ import annotations
 
 from sb3_mqlc.experiments.runner import Experiment, RunSpec
-from tests.helpers import TINY
+from tests.helpers import SMALL_NETS, TINY
 from tests.test_resume import HYPERPARAMS
 
 MQLC_HYPERPARAMS = {
     **{k: v for k, v in HYPERPARAMS.items() if k != "policy_kwargs"},
-    "policy_kwargs": {"features_extractor_kwargs": {"gcn_dim": 16, "ori_arch": [16, 16]}},
+    "policy_kwargs": {"features_extractor_kwargs": SMALL_NETS["MultiAgentHighway"]["features_extractor_kwargs"]},
 }
 COMMON = dict(scenario="sparse", joint_steps=120, eval_episodes=2, eval_points=2, curve_episodes=1, config=TINY)
 SPECS = [
