@@ -71,6 +71,30 @@ __all__ = [
 RESULT_FILE = "result.json"
 
 
+def machine() -> dict[str, Any]:
+    """Where a run was made: a seed repeats its numbers on one CPU, not on another (torch's CPU kernels
+    round differently), so every result says which processor and library versions made it."""
+    import platform
+
+    import torch
+
+    model = platform.processor() or platform.machine()
+    try:  # Linux names the processor here; platform.processor() gives only the architecture there
+        with open("/proc/cpuinfo") as fh:
+            model = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), model)
+    except OSError:
+        pass
+    return {
+        "cpu": model,
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),  # the vector kernels torch picked
+        "cores": os.cpu_count(),
+        "host": platform.node(),
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "numpy": np.__version__,
+    }
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One training run.
@@ -330,6 +354,7 @@ def run_one(
         "eval_seconds": eval_seconds,
         "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
         "torch_threads": torch.get_num_threads(),
+        "machine": machine(),
     }
     if best is not None:
         result["best"] = best_result

@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 
 from sb3_mqlc.experiments import runner as runner_module
 from sb3_mqlc.experiments.plots import plot_urgency, urgency_fractions
@@ -33,6 +34,9 @@ def test_runner_writes_csv_table_png_and_skips_finished_runs(tmp_path, monkeypat
     assert [p["joint_steps"] for p in result["curve"]] == [0, 6, 12]
     assert result["curve_seeds"] == [1_500_000] and result["final"]["joint_steps"] == 12
     assert (runs[1].run_dir(tmp_path) / "model.zip").exists()
+    # a seed repeats on one CPU only, so the result says which one made it
+    assert result["machine"]["torch"] == torch.__version__ and result["machine"]["cores"] >= 1
+    assert result["machine"]["cpu_capability"] == torch.backends.cpu.get_cpu_capability() and result["machine"]["cpu"]
 
     def fail(*args, **kwargs):
         raise AssertionError("a finished run was redone")
