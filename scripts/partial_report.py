@@ -4,7 +4,8 @@
 ``curves.csv`` and ``curves.png`` only when every run of its grid has finished. For a grid that
 takes longer than one sitting, this script copies each finished run's ``result.json`` into
 ``--out`` (so that rerunning the same ``compare`` command with ``--out`` pointing there skips them)
-and writes the same outputs for the runs finished so far:
+and writes the same outputs for the runs finished so far, then prints one line per run (its final
+model and, with ``--keep-best``, its best curve point; the machine that made it):
 
     python scripts/partial_report.py runs/rerun/normal-paper --out docs/results/rerun/normal-paper \
         --command "sb3-mqlc compare ..." --title "normal, paper traffic (partial)"
@@ -15,9 +16,33 @@ from __future__ import annotations
 import argparse
 import shutil
 from pathlib import Path
+from typing import Any
 
 from sb3_mqlc.experiments.algos import ALGOS
 from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, load_experiment
+
+
+def _scores(episodes: list[dict[str, Any]]) -> str:
+    n = len(episodes)
+    reward, speed = (sum(e[key] for e in episodes) / n for key in ("reward", "speed"))
+    return f"{reward:.2f} | {speed:.2f} | {sum(e['crashed'] for e in episodes) / n:.2f}"
+
+
+def per_run_table(results: dict[Any, dict[str, Any]], specs: list[Any]) -> str:
+    """Markdown: per run, the final model's Reward / Speed / crash rate, the best point's, the CPU."""
+    lines = [
+        "| Method | seed | final Reward | final Speed | final crash rate "
+        "| best point at step | best Reward | best Speed | best crash rate | CPU |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for spec in specs:
+        result = results[spec]
+        best = result.get("best")
+        best_cells = f"{best['joint_steps']} | {_scores(best['episodes'])}" if best else "— | — | — | —"
+        machine = result.get("machine")  # results made before the runner recorded it have none
+        cpu = f"{machine['cpu']} ({machine['cpu_capability']})" if machine else "not recorded"
+        lines.append(f"| {spec.row} | {spec.seed} | {_scores(result['episodes'])} | {best_cells} | {cpu} |")
+    return "\n".join(lines)
 
 
 def main() -> None:
@@ -42,6 +67,7 @@ def main() -> None:
     experiment.write_outputs()
     print(f"{len(results)} finished runs -> {out}/table.md")
     print((out / "table.md").read_text())
+    print(per_run_table(results, specs))
 
 
 if __name__ == "__main__":
