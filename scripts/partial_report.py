@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_mqlc.experiments.algos import ALGOS
-from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, load_experiment
+from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, RunSpec, load_experiment
 
 
 def _scores(episodes: list[dict[str, Any]]) -> str:
@@ -28,7 +28,7 @@ def _scores(episodes: list[dict[str, Any]]) -> str:
     return f"{reward:.2f} | {speed:.2f} | {sum(e['crashed'] for e in episodes) / n:.2f}"
 
 
-def per_run_table(results: dict[Any, dict[str, Any]], specs: list[Any]) -> str:
+def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) -> str:
     """Markdown: per run, the final model's Reward / Speed / crash rate, the best point's, the CPU."""
     lines = [
         "| Method | seed | final Reward | final Speed | final crash rate "
