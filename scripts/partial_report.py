@@ -19,13 +19,12 @@ from pathlib import Path
 from typing import Any
 
 from sb3_mqlc.experiments.algos import ALGOS
-from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, RunSpec, load_experiment
+from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, RunSpec, load_experiment, seed_means
 
 
-def _scores(episodes: list[dict[str, Any]]) -> str:
-    n = len(episodes)
-    reward, speed = (sum(e[key] for e in episodes) / n for key in ("reward", "speed"))
-    return f"{reward:.2f} | {speed:.2f} | {sum(e['crashed'] for e in episodes) / n:.2f}"
+def _scores(evaluation: dict[str, Any]) -> str:
+    """Reward | Speed | crash rate over the ``episodes`` of a result or of its ``best`` entry."""
+    return " | ".join(f"{seed_means([evaluation], metric)[0]:.2f}" for metric in ("reward", "speed", "crashed"))
 
 
 def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) -> str:
@@ -38,10 +37,10 @@ def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) 
     for spec in specs:
         result = results[spec]
         best = result.get("best")
-        best_cells = f"{best['joint_steps']} | {_scores(best['episodes'])}" if best else "— | — | — | —"
+        best_cells = f"{best['joint_steps']} | {_scores(best)}" if best else "— | — | — | —"
         machine = result.get("machine")  # results made before the runner recorded it have none
         cpu = f"{machine['cpu']} ({machine['cpu_capability']})" if machine else "not recorded"
-        lines.append(f"| {spec.row} | {spec.seed} | {_scores(result['episodes'])} | {best_cells} | {cpu} |")
+        lines.append(f"| {spec.row} | {spec.seed} | {_scores(result)} | {best_cells} | {cpu} |")
     return "\n".join(lines)
 
 
