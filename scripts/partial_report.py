@@ -27,6 +27,12 @@ def _scores(evaluation: dict[str, Any]) -> str:
     return " | ".join(f"{seed_means([evaluation], metric)[0]:.2f}" for metric in ("reward", "speed", "crashed"))
 
 
+def step_cell(step: int, joint_steps: int) -> str:
+    """A curve point's joint step as results.md writes it: ``10 000``, or ``100 000 (the final model)``."""
+    cell = f"{step:,}".replace(",", " ")
+    return f"{cell} (the final model)" if step == joint_steps else cell
+
+
 def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) -> str:
     """Markdown: per run, the final model's Reward / Speed / crash rate, the best point's, the CPU."""
     lines = [
@@ -37,7 +43,9 @@ def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) 
     for spec in specs:
         result = results[spec]
         best = result.get("best")
-        best_cells = f"{best['joint_steps']} | {_scores(best)}" if best else "— | — | — | —"
+        best_cells = "— | — | — | —"
+        if best:
+            best_cells = f"{step_cell(best['joint_steps'], spec.joint_steps)} | {_scores(best)}"
         machine = result.get("machine")  # results made before the runner recorded it have none
         cpu = f"{machine['cpu']} ({machine['cpu_capability']})" if machine else "not recorded"
         lines.append(f"| {spec.row} | {spec.seed} | {_scores(result)} | {best_cells} | {cpu} |")

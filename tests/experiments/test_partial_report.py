@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -39,3 +40,12 @@ def test_partial_report_of_the_finished_runs_only(tmp_path: Path) -> None:
     here = machine()
     cpu = f"{here['cpu']} ({here['cpu_capability']})"
     assert f"| Random | 0 | 15.00 | 25.00 | 0.50 | — | — | — | — | {cpu} |" in done.stdout
+
+
+def test_step_cell_as_results_md_writes_it() -> None:
+    loader = importlib.util.spec_from_file_location("partial_report", SCRIPT)
+    module = importlib.util.module_from_spec(loader)
+    loader.loader.exec_module(module)
+    assert module.step_cell(10_000, 100_000) == "10 000"
+    assert module.step_cell(100_000, 100_000) == "100 000 (the final model)"
+    assert module.step_cell(0, 4) == "0"
