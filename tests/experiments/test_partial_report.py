@@ -44,6 +44,7 @@ def test_partial_report_of_the_finished_runs_only(tmp_path: Path) -> None:
 
 def test_step_cell_as_results_md_writes_it() -> None:
     loader = importlib.util.spec_from_file_location("partial_report", SCRIPT)
+    assert loader is not None and loader.loader is not None
     module = importlib.util.module_from_spec(loader)
     loader.loader.exec_module(module)
     assert module.step_cell(10_000, 100_000) == "10 000"
