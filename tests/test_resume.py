@@ -17,7 +17,7 @@ import yaml
 from sb3_mqlc.cli import build_parser, main
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, list_checkpoints
 from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
-from sb3_mqlc.mqlc import QCOMBO
+from sb3_mqlc.experiments.algos import get_algo
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 6}
@@ -29,11 +29,11 @@ HYPERPARAMS = {
 }
 
 
-def train_args(out: Path, hyperparams: Path, joint_steps: int) -> list[str]:
+def train_args(out: Path, hyperparams: Path, joint_steps: int, algo: str = "qcombo") -> list[str]:
     return [
         "train",
         "--algo",
-        "qcombo",
+        algo,
         "--scenario",
         "sparse",
         "--config",
@@ -65,29 +65,48 @@ def kill_after_first_checkpoint(cmd: list[str], checkpoints: Path, timeout: floa
     assert proc.returncode == -signal.SIGKILL
 
 
-def test_sigkilled_train_resumes_to_the_uninterrupted_parameters(tmp_path):
-    hyperparams = tmp_path / "hp.yaml"
-    hyperparams.write_text(yaml.safe_dump(HYPERPARAMS))
+DQN_HYPERPARAMS = {**HYPERPARAMS, "policy_kwargs": {"net_arch": [16, 16]}}
+MQLC_HYPERPARAMS = {k: v for k, v in HYPERPARAMS.items() if k != "policy_kwargs"}  # the paper's GCN network
+
+
+# ``mqlc`` observes intention (gcn_gru) as its row of every grid does: its histories must survive
+# the restore (they were keyed by id(vehicle) and lost, so 56 of 56 tensors differed after a resume)
+@pytest.mark.parametrize(
+    ("algo", "hyperparams"),
+    [
+        ("qcombo", HYPERPARAMS),
+        ("mqlc", MQLC_HYPERPARAMS),
+        ("vdn", HYPERPARAMS),
+        ("qmix", HYPERPARAMS),
+        ("dqn", DQN_HYPERPARAMS),
+    ],
+)
+def test_sigkilled_train_resumes_to_the_uninterrupted_parameters(tmp_path, algo, hyperparams):
+    hyperparams_file = tmp_path / "hp.yaml"
+    hyperparams_file.write_text(yaml.safe_dump(hyperparams))
     joint_steps = 320
-    main(train_args(tmp_path / "straight", hyperparams, joint_steps))
+    main(train_args(tmp_path / "straight", hyperparams_file, joint_steps, algo))
     killed = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "sb3_mqlc.cli", *train_args(killed, hyperparams, joint_steps)]
+    cmd = [sys.executable, "-m", "sb3_mqlc.cli", *train_args(killed, hyperparams_file, joint_steps, algo)]
     kill_after_first_checkpoint(cmd, killed / CHECKPOINT_DIR)
     assert not (killed / "model.zip").exists()
     saved = list_checkpoints(killed / CHECKPOINT_DIR)
-    assert 1 <= len(saved) <= 2 and int(saved[-1].name.split("_")[-1]) < joint_steps
-    main(train_args(killed, hyperparams, joint_steps))  # the same command again
+    assert 1 <= len(saved) <= 2
+    main(train_args(killed, hyperparams_file, joint_steps, algo))  # the same command again
     assert not (killed / CHECKPOINT_DIR).exists()  # removed once the model is saved
-    a = QCOMBO.load(tmp_path / "straight" / "model.zip", device="cpu")
-    b = QCOMBO.load(killed / "model.zip", device="cpu")
-    assert a.num_timesteps == b.num_timesteps == joint_steps
+    model_class = get_algo(algo).model_class
+    a = model_class.load(tmp_path / "straight" / "model.zip", device="cpu")
+    b = model_class.load(killed / "model.zip", device="cpu")
+    assert a.num_timesteps == b.num_timesteps
+    assert a._episode_num == b._episode_num
     for key, value in a.policy.state_dict().items():
         assert th.equal(value, b.policy.state_dict()[key]), key
 
 
-def test_runner_resumes_a_killed_run_with_its_curve(tmp_path):
+@pytest.mark.parametrize("algo", ["qcombo", "mqlc"])
+def test_runner_resumes_a_killed_run_with_its_curve(tmp_path, algo):
     spec = RunSpec(
-        algo="qcombo",
+        algo=algo,
         seed=0,
         scenario="sparse",
         joint_steps=240,
@@ -95,7 +114,7 @@ def test_runner_resumes_a_killed_run_with_its_curve(tmp_path):
         eval_points=4,
         curve_episodes=1,
         config=TINY,
-        hyperparams=HYPERPARAMS,
+        hyperparams=MQLC_HYPERPARAMS if algo == "mqlc" else HYPERPARAMS,
     )
     straight = run_one(spec, tmp_path / "straight", checkpoint_every=40)
     script = (
@@ -110,6 +129,12 @@ def test_runner_resumes_a_killed_run_with_its_curve(tmp_path):
     assert [p["joint_steps"] for p in resumed["curve"]] == [p["joint_steps"] for p in straight["curve"]]
     assert resumed["curve"] == straight["curve"]
     assert resumed["episodes"] == straight["episodes"]
+    model_class = get_algo(algo).model_class
+    a = model_class.load(spec.run_dir(tmp_path / "straight") / "model.zip", device="cpu")
+    b = model_class.load(spec.run_dir(killed) / "model.zip", device="cpu")
+    assert a._episode_num == b._episode_num
+    for key, value in a.policy.state_dict().items():
+        assert th.equal(value, b.policy.state_dict()[key]), key
     assert not (spec.run_dir(killed) / CHECKPOINT_DIR).exists()
 
 

@@ -188,6 +188,9 @@ def restore_checkpoint(
         )
     model.__dict__.update({key: value for key, value in data.items() if key not in _STRUCTURAL})
     model.set_parameters(params, exact_match=True, device=model.device)
+    restored_hook = getattr(model, "_on_checkpoint_restored", None)
+    if callable(restored_hook):  # state derived from the saved attributes (e.g. the policy's epsilon)
+        restored_hook()
     for name, value in (pytorch_variables or {}).items():
         getattr(model, name).data = value.data
     if isinstance(model, OffPolicyAlgorithm) and (path / BUFFER_FILE).exists():

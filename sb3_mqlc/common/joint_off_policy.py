@@ -161,6 +161,12 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
                 stacklevel=3,
             )
 
+    def _on_checkpoint_restored(self) -> None:
+        """Called by :func:`~sb3_mqlc.common.checkpoint.restore_checkpoint` after the saved attributes
+        are back: the policy explores at the saved rate from the first resumed step (SB3's
+        ``_sample_action`` reads the policy's rate; without this VDN / QMIX took one greedy step)."""
+        self._set_policy_exploration()
+
     def _exploration_range(self) -> tuple[float, float]:
         """Start and end of the linear exploration schedule (epsilon, unless a subclass explores otherwise)."""
         return self.exploration_initial_eps, self.exploration_final_eps

@@ -1,7 +1,7 @@
 """The kinematic observation with intention features (F = 7): env-side glue of ``sb3_mqlc.intent``.
 
 It picks each ego's observed vehicles exactly as the base observation does
-(:func:`~sb3_mqlc.envs.observation.neighbour_rows`), hands their identities (``id(vehicle)``) and
+(:func:`~sb3_mqlc.envs.observation.neighbour_rows`), hands their identities (:func:`vehicle_key`) and
 world states to :class:`~sb3_mqlc.intent.features.IntentionFeatures`, and appends the normalised
 predictions as ``pred_x, pred_y``. A new instance is built on every reset (highway-env calls
 ``define_spaces`` there), so histories never outlive an episode.
@@ -20,6 +20,28 @@ from sb3_mqlc.intent.predictors import TrajectoryPredictor
 
 if TYPE_CHECKING:
     from highway_env.envs.common.abstract import AbstractEnv
+    from highway_env.road.road import Road
+    from highway_env.vehicle.kinematics import Vehicle
+
+KEY_ATTRIBUTE = "_sb3_mqlc_key"
+"""The attribute holding a vehicle's key (set on first sight, travels with the vehicle when pickled)."""
+
+
+def vehicle_key(road: Road, vehicle: Vehicle) -> int:
+    """A vehicle's identity for the intention histories: stable across pickling, unique on its road.
+
+    ``id(vehicle)`` is not: an unpickled env (a restored checkpoint, a SubprocVecEnv copy) holds new
+    objects with new ids, so every history of the episode in progress would be lost and the resumed
+    run would differ from the uninterrupted one. Keys are drawn from a counter kept on the road
+    (recreated on every reset, pickled with the env) the first time a vehicle is seen, so they are
+    unique among the road's vehicles whatever was added or removed.
+    """
+    key = vehicle.__dict__.get(KEY_ATTRIBUTE)
+    if key is None:
+        key = road.__dict__.get(KEY_ATTRIBUTE, 0)
+        setattr(road, KEY_ATTRIBUTE, key + 1)
+        setattr(vehicle, KEY_ATTRIBUTE, key)
+    return key
 
 
 class IntentionKinematicsObservation(MultiAgentKinematicsObservation):
@@ -56,7 +78,7 @@ class IntentionKinematicsObservation(MultiAgentKinematicsObservation):
                 ego_index, ego, positions, self.env.PERCEPTION_DISTANCE, self.layout.vehicles_count - 1, self.see_behind
             )
             rows = np.concatenate([[ego_index], rows]).astype(int)
-            ids.append([id(vehicles[r]) for r in rows])
+            ids.append([vehicle_key(self.env.road, vehicles[r]) for r in rows])
             pos.append(positions[rows])
             vel.append(velocities[rows])
         step = int(round(self.env.time * self.env.config["policy_frequency"]))

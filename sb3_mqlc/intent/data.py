@@ -143,7 +143,8 @@ def collect(
     :param config: extra env config (``intention`` is set here)
     :param progress: show a progress bar over episodes
     """
-    from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv  # lazy: intent must not need envs
+    from sb3_mqlc.envs.intention_observation import vehicle_key  # lazy: intent must not need envs
+    from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv
 
     if policy not in POLICIES:
         raise ValueError(f"unknown driving policy {policy!r}; choose one of {list(POLICIES)}")
@@ -170,7 +171,7 @@ def collect(
             inputs = env.observation_type.intention.last_inputs
             _, _, terminated, truncated, info = env.step(driving_action(rng, info["action_mask"], idle_prob))
             done = terminated or truncated
-            now = {id(v): np.asarray(v.position, dtype=np.float64) for v in env.road.vehicles}
+            now = {vehicle_key(env.road, v): np.asarray(v.position, dtype=np.float64) for v in env.road.vehicles}
             for agent, ids in enumerate(inputs.ids):
                 target = np.zeros((inputs.mask.shape[1], 2))
                 target[: len(ids)] = np.stack([now[vid] for vid in ids]) - inputs.origins[agent]

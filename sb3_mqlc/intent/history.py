@@ -1,7 +1,8 @@
 """Per-agent trajectory histories, tracked by vehicle identity.
 
 Each controlled vehicle (agent) remembers the positions of the vehicles *it* has observed over the
-last ``T_P`` policy steps, keyed by a vehicle identity (any hashable: the env uses ``id(vehicle)``).
+last ``T_P`` policy steps, keyed by a vehicle identity (any hashable: the env uses
+:func:`~sb3_mqlc.envs.intention_observation.vehicle_key`, which survives pickling).
 Agents never share memory, and :meth:`AgentHistories.clear` (called on every env reset) forgets
 everything.
 

@@ -8,6 +8,7 @@ import pytest
 
 from sb3_mqlc.common.obs_layout import X_RANGE, denormalize, y_range
 from sb3_mqlc.envs import MultiAgentHighwayEnv
+from sb3_mqlc.envs.intention_observation import vehicle_key
 from sb3_mqlc.intent.data import TrajectoryDataset, collect
 from sb3_mqlc.intent.predictors import ConstantVelocityPredictor
 
@@ -62,7 +63,7 @@ def test_histories_follow_the_observed_rows_and_reset():
     inputs = env.observation_type.intention.last_inputs
     lanes = env.config["lanes_count"]
     for agent, ego in enumerate(env.controlled_vehicles):
-        assert inputs.ids[agent][0] == id(ego)
+        assert inputs.ids[agent][0] == vehicle_key(env.road, ego)
         present = obs[agent, :, 0] == 1
         assert (inputs.mask[agent] == present).all()
         # the current frame equals the observation's relative (x, y) (unclipped rows)
@@ -78,7 +79,7 @@ def test_histories_follow_the_observed_rows_and_reset():
         expect = np.stack([cv[:, 0] / X_RANGE[1], cv[:, 1] / y_range(lanes)[1]], -1)
         np.testing.assert_allclose(obs[agent, :, 5:], np.clip(expect, -1, 1) * present[:, None], atol=1e-5)
     # identities in each agent's history are the vehicles it observes now
-    known = {id(v) for v in env.road.vehicles}
+    known = {vehicle_key(env.road, v) for v in env.road.vehicles}
     assert all(set(h._tracks) <= known for h in env.observation_type.intention.histories.agents)
     env.reset(seed=1)
     fresh = env.observation_type.intention
@@ -121,4 +122,45 @@ def test_mqlc_learns_and_predicts_on_the_seven_feature_observation():
     obs, _ = env.reset(seed=1)
     action, _ = model.predict(obs, deterministic=True)
     assert obs.shape == (2, 5, 7) and action.shape == (2,)
+    env.close()
+
+
+@pytest.mark.parametrize("intention", ["gcn_gru", "constant_velocity"])
+def test_a_pickled_vec_env_with_intention_steps_like_the_original(intention):
+    # A checkpoint pickles the VecEnv mid-episode; the restored copy's vehicles are new objects, so
+    # histories keyed by id(vehicle) were all lost (pred_x / pred_y differed at the first step).
+    import cloudpickle
+
+    from sb3_mqlc.envs import make_joint_vec_env
+
+    config = {"controlled_vehicles": 2, "vehicles_count": 6, "duration": 20, "intention": intention}
+    original = make_joint_vec_env("sparse", n_envs=2, seed=4, config=config)
+    original.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        original.step(rng.integers(0, 5, size=(2, 2)))
+    copy = cloudpickle.loads(cloudpickle.dumps(original))
+    for _ in range(6):
+        action = rng.integers(0, 5, size=(2, 2))
+        a, ra, da, _ = original.step(action)
+        b, rb, db, _ = copy.step(action)
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(da, db)
+    original.close()
+    copy.close()
+
+
+def test_vehicle_keys_are_unique_and_survive_pickling():
+    import cloudpickle  # as the checkpoints pickle the VecEnv
+
+    from sb3_mqlc.envs.intention_observation import vehicle_key
+
+    env = make("constant_velocity")
+    env.reset(seed=1)
+    road = env.unwrapped.road
+    keys = [vehicle_key(road, v) for v in road.vehicles]
+    assert len(set(keys)) == len(keys)
+    restored = cloudpickle.loads(cloudpickle.dumps(env.unwrapped))
+    assert [vehicle_key(restored.road, v) for v in restored.road.vehicles] == keys
     env.close()
