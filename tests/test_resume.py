@@ -16,8 +16,8 @@ import yaml
 
 from sb3_mqlc.cli import build_parser, main
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, list_checkpoints
-from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
 from sb3_mqlc.experiments.algos import get_algo
+from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 6}
