@@ -183,13 +183,22 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
     def _on_step(self) -> None:
         """Target updates every ``target_update_interval`` env steps; exploration schedule."""
         self._n_calls += 1
-        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
-            for online, target in self._target_pairs:
-                polyak_update(online, target, self.tau)
-            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+        if self._targets_follow_env_steps() and self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            self._update_targets()
         self.exploration_rate = float(self.exploration_schedule(self._current_progress_remaining))
         self._set_policy_exploration()
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def _targets_follow_env_steps(self) -> bool:
+        """``True``: the targets follow every ``target_update_interval`` env steps (SB3's DQN); a
+        subclass that counts them in gradient steps returns ``False`` and calls :meth:`_update_targets`."""
+        return True
+
+    def _update_targets(self) -> None:
+        """Move every target network towards its online network (``tau``; 1: a copy)."""
+        for online, target in self._target_pairs:
+            polyak_update(online, target, self.tau)
+        polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
     def _set_policy_exploration(self) -> None:
         """Hand :attr:`exploration_rate` to the policy (used when ``deterministic=False``)."""

@@ -19,6 +19,10 @@ module imports no algorithm package.
 | ``mqlc`` | MQLC | :class:`~sb3_mqlc.mqlc.MQLC` + intention ``gcn_gru`` | joint |
 | ``mqlc-no-intention`` ... | Table 8 ablations | MQLC with one switch turned | joint |
 | ``mqlc-lstm``, ``mqlc-cv`` | Table 9 | MQLC with the LSTM / constant-velocity predictor | joint |
+| ``mqlc-authors``, ``qcombo-authors``, ... | the row at the authors' schedule | as the row | as the row |
+
+The ``-authors`` rows (``mqlc``, ``qcombo``, ``vdn``, ``qmix``, ``dqn``) train at the authors'
+update schedule, :data:`AUTHORS_SCHEDULE`.
 """
 
 from __future__ import annotations
@@ -101,6 +105,27 @@ def _dqn_spec() -> AlgoSpec:
     return AlgoSpec(lambda venv, seed, hp: make_dqn(venv, seed=seed, **hp), True, DQN, label="DQN")
 
 
+AUTHORS_SCHEDULE: dict[str, Any] = {"train_freq": 1, "gradient_steps": 1, "target_update_interval": 50}
+"""The authors' update schedule (their rl-agents ``AbstractDQNAgent.record``): one gradient step per
+joint transition, targets copied every 50 gradient steps. MQLC and QCOMBO add
+``update_schedule="authors"`` (three optimiser steps in turn, :meth:`~sb3_mqlc.mqlc.MQLC.train`);
+VDN, QMIX and DQN have one loss, so their nearest equivalent is the frequency alone."""
+
+
+def _dqn_authors_spec() -> AlgoSpec:
+    """DQN at the authors' frequency: one step of 32 agent transitions per joint transition (one
+    AgentVecEnv call, N agent steps) and a target copy every 50 of them (SB3 counts the interval in
+    agent steps: 50 N)."""
+    from stable_baselines3 import DQN
+
+    def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
+        n_agents = int(venv.action_space.nvec.size)  # type: ignore[attr-defined]
+        schedule = {**AUTHORS_SCHEDULE, "target_update_interval": AUTHORS_SCHEDULE["target_update_interval"] * n_agents}
+        return make_dqn(venv, seed=seed, **{**schedule, **hp})
+
+    return AlgoSpec(build, True, DQN, label="DQN (authors' schedule)")
+
+
 def _double_dqn_spec() -> AlgoSpec:
     from sb3_mqlc.baselines.double_dqn import DoubleDQN, make_double_dqn
 
@@ -139,11 +164,13 @@ def _mqlc_family(
 
         def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
             kwargs = {**switches, **hp}
-            if venv.num_envs > 1 and not {"train_freq", "gradient_steps"} & set(kwargs):
-                # K envs at the single-env replay ratio (1 gradient step per 4 joint transitions)
+            if venv.num_envs > 1 and not {"train_freq", "gradient_steps"} & set(hp):
+                # K envs at the single-env replay ratio (MQLC's: 1 gradient step per 4 joint transitions)
                 defaults = inspect.signature(MQLC.__init__).parameters
                 kwargs["train_freq"], kwargs["gradient_steps"] = keep_replay_ratio(
-                    venv.num_envs, defaults["train_freq"].default, defaults["gradient_steps"].default
+                    venv.num_envs,
+                    switches.get("train_freq", defaults["train_freq"].default),
+                    switches.get("gradient_steps", defaults["gradient_steps"].default),
                 )
             return cls(kwargs.pop("policy", policy), venv, seed=seed, **kwargs)
 
@@ -153,7 +180,7 @@ def _mqlc_family(
     return factory
 
 
-def _decomposition_spec(label: str, algo: str) -> Callable[[], AlgoSpec]:
+def _decomposition_spec(label: str, algo: str, **defaults: Any) -> Callable[[], AlgoSpec]:
     """A lazy spec of VDN or QMIX: QCOMBO's network (``"MlpPolicy"``) and no intention, so the rows
     differ from QCOMBO's only in how the agents' values are combined; ``hyperparams`` may set
     ``policy``."""
@@ -165,7 +192,7 @@ def _decomposition_spec(label: str, algo: str) -> Callable[[], AlgoSpec]:
         cls = QMIX if algo == "qmix" else VDN
 
         def build(venv: VecEnv, seed: int, hp: dict[str, Any]) -> Any:
-            kwargs = dict(hp)
+            kwargs = {**defaults, **hp}
             return cls(kwargs.pop("policy", "MlpPolicy"), venv, seed=seed, **kwargs)
 
         return AlgoSpec(build, False, cls, label=label)
@@ -195,6 +222,14 @@ ALGOS: dict[str, Callable[[], AlgoSpec]] = {
     "mqlc-no-graph": _mqlc_family("MQLC without h_sur and h_env", policy="MlpPolicy"),
     "mqlc-no-global": _mqlc_family("MQLC without global decision", arbitration="individual"),
     "mqlc-no-priority": _mqlc_family("MQLC without decision priority", arbitration="global"),
+    # the authors' update schedule (issue 27's control (a)): one gradient step per joint transition
+    "mqlc-authors": _mqlc_family("MQLC (authors' schedule)", update_schedule="authors", **AUTHORS_SCHEDULE),
+    "qcombo-authors": _mqlc_family(
+        "QCOMBO (authors' schedule)", algo="qcombo", intention=None, update_schedule="authors", **AUTHORS_SCHEDULE
+    ),
+    "vdn-authors": _decomposition_spec("VDN (authors' schedule)", "vdn", **AUTHORS_SCHEDULE),
+    "qmix-authors": _decomposition_spec("QMIX (authors' schedule)", "qmix", **AUTHORS_SCHEDULE),
+    "dqn-authors": _dqn_authors_spec,
     # Table 9: the intention predictor
     "mqlc-lstm": _mqlc_family("MQLC (LSTM predictor)", intention="lstm"),
     "mqlc-cv": _mqlc_family("MQLC (constant-velocity predictor)", intention="constant_velocity"),

@@ -42,6 +42,9 @@ from sb3_mqlc.mqlc.policies import (
 
 EXPLORATION_RULES = ("epsilon", "boltzmann")
 
+UPDATE_SCHEDULES = ("combined", "authors")
+"""How a gradient step trains the two networks (:meth:`MQLC.train`; docs/mqlc.md, "Update schedules")."""
+
 ARBITRATION_SETTINGS = ("arbitration", "top_n", "urgency_threshold", "urgency_kwargs")
 """The policy's arbitration settings, which :class:`MQLC` exposes as aliases."""
 
@@ -140,6 +143,13 @@ class MQLC(JointOffPolicyAlgorithm):
     :param boltzmann_final_temperature: final Boltzmann temperature
     :param max_grad_norm: gradient clipping (per network)
     :param reg_coef: lambda, the weight of the consistency regulariser L_reg (Eq. 12)
+    :param update_schedule: ``"combined"`` (one optimiser step of ``L = L_glo + L_ind + reg_coef *
+        L_reg`` on ``batch_size`` joint transitions, both networks at once) or ``"authors"`` (the
+        authors' rl-agents ``AbstractDQNAgent.record``: three steps in turn, L_ind on ``batch_size``
+        agent transitions, L_glo on ``batch_size`` joint transitions, ``reg_coef * L_reg`` on the
+        same joint batch stepping the individual network only; the targets copied every
+        ``target_update_interval`` gradient steps). The authors made one such step per joint
+        transition: ``train_freq=1, gradient_steps=1`` (the ``mqlc-authors`` row of the experiments)
     :param agent_weights: k_i of Eq. 11: ``None`` (all 1: R is a sum), a float for all, or N floats
     :param arbitration: ``"priority"`` (MQLC), ``"individual"`` (QCOMBO: no global decision) or
         ``"global"`` (argmax of the global Q over all joint actions)
@@ -197,6 +207,7 @@ class MQLC(JointOffPolicyAlgorithm):
         boltzmann_final_temperature: float = 0.01,
         max_grad_norm: float = 10.0,
         reg_coef: float = 0.3,
+        update_schedule: str = "combined",
         agent_weights: float | Sequence[float] | None = None,
         arbitration: str = "priority",
         top_n: int = 2,
@@ -215,6 +226,7 @@ class MQLC(JointOffPolicyAlgorithm):
         settings = {k: v for k, v in locals().items() if k not in ("self", "policy", "env", "__class__")}
         check_mqlc_kwargs(settings)  # TypeError / ValueError naming the field (sb3_mqlc.common.validation)
         check_choice("exploration", exploration, EXPLORATION_RULES)
+        check_choice("update_schedule", update_schedule, UPDATE_SCHEDULES)
         check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES)
         super().__init__(
             policy,
@@ -237,6 +249,7 @@ class MQLC(JointOffPolicyAlgorithm):
         self.boltzmann_initial_temperature = boltzmann_initial_temperature
         self.boltzmann_final_temperature = boltzmann_final_temperature
         self.reg_coef = float(reg_coef)
+        self.update_schedule = update_schedule
         self.agent_weights = agent_weights
         self.policy_kwargs["max_joint_actions"] = self.max_joint_actions
         if _init_setup_model:
@@ -327,25 +340,114 @@ class MQLC(JointOffPolicyAlgorithm):
         """
         actions = data.actions.long()  # (B, N)
         dones = data.dones.reshape(-1, 1)  # (B, 1)
-        agent_rewards = data.agent_rewards
-        if agent_rewards is None:
-            raise ValueError("the replay buffer must provide agent_rewards (use JointReplayBuffer)")
+        agent_rewards = self._agent_rewards(data)
         with th.inference_mode():  # the targets: no graph, no version counters
             next_ind = self.policy.individual_q_values(data.next_observations, target=True)  # (B, N, A)
-            next_ind_max, next_greedy = next_ind.max(dim=-1)
-            target_ind = agent_rewards + (1.0 - dones) * self.gamma * next_ind_max  # (B, N)
-            next_glo = self.policy.global_q_at(data.next_observations, next_greedy, target=True)  # (B, 1)
-            target_glo = data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo  # (B, 1)
+            target_ind, next_greedy = self._individual_target(agent_rewards, dones, next_ind)  # (B, N)
+            target_glo = self._global_target(data, dones, next_greedy)  # (B, 1)
         target_ind, target_glo = target_ind.clone(), target_glo.clone()  # usable outside inference mode
         ind = self.policy.individual_q_values(data.observations)  # (B, N, A)
         ind_taken = ind.gather(2, actions.unsqueeze(-1)).squeeze(-1)  # (B, N)
         glo_taken = self.policy.global_q_at(data.observations, actions)  # (B, 1)
         loss_ind = F.mse_loss(ind_taken, target_ind)
         loss_glo = F.mse_loss(glo_taken, target_glo)
-        weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)
-        loss_reg = F.mse_loss(glo_taken, weighted_sum)
+        loss_reg = self._consistency_loss(glo_taken, ind_taken)
         loss = loss_glo + loss_ind + self.reg_coef * loss_reg
         return {"loss": loss, "loss_ind": loss_ind, "loss_glo": loss_glo, "loss_reg": loss_reg}
+
+    @staticmethod
+    def _agent_rewards(data: JointReplayBufferSamples) -> th.Tensor:
+        if data.agent_rewards is None:
+            raise ValueError("the replay buffer must provide agent_rewards (use JointReplayBuffer)")
+        return data.agent_rewards
+
+    def _individual_target(
+        self, agent_rewards: th.Tensor, dones: th.Tensor, next_values: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """Eq. 7's target ``r_i + gamma (1 - d) max_a Q̂_theta(o'_i, a)`` and the greedy ``a'_i``,
+        from the target net's values ``next_values`` ``(..., A)`` (any leading shape)."""
+        next_max, next_greedy = next_values.max(dim=-1)
+        return agent_rewards + (1.0 - dones) * self.gamma * next_max, next_greedy
+
+    def _global_target(self, data: JointReplayBufferSamples, dones: th.Tensor, next_greedy: th.Tensor) -> th.Tensor:
+        """Eq. 9-10's target ``R + gamma (1 - d) Q̂_omega(s', a')``, ``a'`` the greedy individual joint action."""
+        next_glo = self.policy.global_q_at(data.next_observations, next_greedy, target=True)  # (B, 1)
+        return data.rewards.reshape(-1, 1) + (1.0 - dones) * self.gamma * next_glo
+
+    def _consistency_loss(self, glo_taken: th.Tensor, ind_taken: th.Tensor) -> th.Tensor:
+        """Eq. 11: ``mean_b (Q_omega(s, a) - sum_i k_i Q_theta(o_i, a_i))^2``."""
+        weighted_sum = (ind_taken * self._k.to(ind_taken.device)).sum(dim=1, keepdim=True)
+        return F.mse_loss(glo_taken, weighted_sum)
+
+    def _targets_follow_env_steps(self) -> bool:
+        return self.update_schedule != "authors"  # the authors' targets count gradient steps (train)
+
+    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
+        if self.update_schedule == "combined":
+            super().train(gradient_steps, batch_size)
+            return
+        self.policy.set_training_mode(True)
+        self._update_learning_rates()
+        logs: dict[str, list[float]] = {"loss_ind": [], "loss_glo": [], "loss_reg": []}
+        for _ in range(gradient_steps):
+            for key, value in self._authors_step(batch_size).items():
+                logs[key].append(value)
+            self._n_updates += 1
+            if self._n_updates % self.target_update_interval == 0:  # their update_target_network()
+                self._update_targets()
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", float(np.mean(values)))
+
+    def _optimizer_step(self, loss: th.Tensor, optimizer: th.optim.Optimizer) -> None:
+        """Zero every gradient, backpropagate ``loss``, clip and step ``optimizer`` alone."""
+        for other in self._optimizers():
+            other.zero_grad()
+        loss.backward()
+        params = [p for group in optimizer.param_groups for p in group["params"]]
+        th.nn.utils.clip_grad_norm_(params, self.max_grad_norm)
+        optimizer.step()
+
+    def _authors_step(self, batch_size: int) -> dict[str, float]:
+        """One gradient step of the authors' schedule (``update_schedule="authors"``).
+
+        It follows ``AbstractDQNAgent.record`` of the authors' rl-agents fork
+        (``MQLC/MQLC/rl-agents/rl_agents/agents/deep_q_network/abstract.py``): ``batch =
+        self.sample_minibatch()`` of agent transitions, ``step_optimizer(loss)``; ``batch_total =
+        self.sample_minibatch_total()`` of joint transitions, ``step_optimizer_total(loss)``, then
+        ``step_optimizer(lameda * loss_reg)`` on ``batch_total``. Here L_ind, L_glo and L_reg are
+        Eq. 6-11 as in :meth:`compute_losses`; the authors' lambda grows with the transitions seen
+        (``adjust_lameda``), ours is ``reg_coef`` throughout.
+        """
+        # 1. L_ind on batch_size agent transitions: uniform over (joint transition, agent) pairs
+        agents = th.as_tensor(np.random.randint(self.n_agents, size=batch_size))  # noqa: NPY002 - SB3's sampling RNG
+        data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        rows = th.arange(batch_size)
+        obs, next_obs = data.observations[rows, agents], data.next_observations[rows, agents]  # (B, V, F)
+        with th.inference_mode():
+            next_values = self.policy.individual_q_target(next_obs)  # (B, A)
+            target_ind, _ = self._individual_target(
+                self._agent_rewards(data)[rows, agents], data.dones.reshape(-1), next_values
+            )
+        taken = self.policy.individual_q(obs).gather(1, data.actions.long()[rows, agents].unsqueeze(-1))
+        loss_ind = F.mse_loss(taken.squeeze(-1), target_ind.clone())
+        self._optimizer_step(loss_ind, self.policy.optimizer)
+        # 2. L_glo on batch_size joint transitions
+        joint = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        actions, dones = joint.actions.long(), joint.dones.reshape(-1, 1)
+        with th.inference_mode():
+            next_ind = self.policy.individual_q_values(joint.next_observations, target=True)
+            _, next_greedy = self._individual_target(self._agent_rewards(joint), dones, next_ind)
+            target_glo = self._global_target(joint, dones, next_greedy)
+        loss_glo = F.mse_loss(self.policy.global_q_at(joint.observations, actions), target_glo.clone())
+        self._optimizer_step(loss_glo, self.policy.global_optimizer)
+        # 3. reg_coef * L_reg on the same batch, with the updated Q_omega; only the individual net steps
+        with th.no_grad():
+            glo_taken = self.policy.global_q_at(joint.observations, actions)
+        ind_taken = self.policy.individual_q_values(joint.observations).gather(2, actions.unsqueeze(-1)).squeeze(-1)
+        loss_reg = self._consistency_loss(glo_taken, ind_taken)
+        self._optimizer_step(self.reg_coef * loss_reg, self.policy.optimizer)
+        return {"loss_ind": loss_ind.item(), "loss_glo": loss_glo.item(), "loss_reg": loss_reg.item()}
 
     def _update_learning_rates(self) -> None:
         super()._update_learning_rates()
