@@ -421,7 +421,7 @@ class MQLC(JointOffPolicyAlgorithm):
         """
         # 1. L_ind on batch_size agent transitions: uniform over (joint transition, agent) pairs
         agents = th.as_tensor(np.random.randint(self.n_agents, size=batch_size))  # noqa: NPY002 - SB3's sampling RNG
-        data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        data: JointReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[assignment]
         rows = th.arange(batch_size)
         obs, next_obs = data.observations[rows, agents], data.next_observations[rows, agents]  # (B, V, F)
         with th.inference_mode():
@@ -433,7 +433,7 @@ class MQLC(JointOffPolicyAlgorithm):
         loss_ind = F.mse_loss(taken.squeeze(-1), target_ind.clone())
         self._optimizer_step(loss_ind, self.policy.optimizer)
         # 2. L_glo on batch_size joint transitions
-        joint = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        joint: JointReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[assignment]
         actions, dones = joint.actions.long(), joint.dones.reshape(-1, 1)
         with th.inference_mode():
             next_ind = self.policy.individual_q_values(joint.next_observations, target=True)
