@@ -117,6 +117,14 @@ def existing_file(text: str) -> str:
     return text
 
 
+def existing_experiment(text: str) -> str:
+    """An experiment folder written by ``compare`` / ``ablate`` / ``sweep`` (it holds ``runs/``)."""
+    if not Path(text, "runs").is_dir():
+        what = "no such folder" if not Path(text).is_dir() else "not an experiment folder (no runs/ inside)"
+        raise argparse.ArgumentTypeError(f"{what}: {text!r}")
+    return text
+
+
 def model_file(text: str) -> str:
     """A saved model: an existing ``PATH`` or ``PATH.zip`` (SB3's ``load`` adds ``.zip``)."""
     if Path(text).is_file() or Path(f"{text}.zip").is_file():

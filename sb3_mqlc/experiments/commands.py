@@ -30,6 +30,7 @@ from sb3_mqlc.cli_options import (
     add_checkpoint_option,
     add_common_options,
     add_option,
+    existing_experiment,
     finite_float,
     model_file,
     non_negative_int,
@@ -370,7 +371,7 @@ def cmd_table(args: argparse.Namespace) -> None:
 
 def add_table_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("table", help="Table 5 side by side from several compare folders (one per scenario)")
-    p.add_argument("dirs", nargs="+", help="experiment folders written by compare")
+    p.add_argument("dirs", nargs="+", type=existing_experiment, help="experiment folders written by compare")
     add_common_options(
         p, scenario=None, config=False, seed=None, out=None, out_help="write the Markdown table here too"
     )
@@ -397,6 +398,30 @@ def add_stats_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+# ---- the paper's evaluation protocol over saved models --------------------------------------
+def cmd_paper_eval(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.paper_protocol import evaluate_experiment
+
+    print(evaluate_experiment(args.dir, args.eval_episodes, args.keep, args.rows, args.reference))
+    print(f"wrote {args.dir}/paper_protocol.md (and paper_protocol.json in every run folder)")
+
+
+def add_paper_eval_parser(subparsers: Any) -> argparse.ArgumentParser:
+    from sb3_mqlc.experiments.paper_protocol import PAPER_EPISODES, PAPER_KEPT
+
+    p = subparsers.add_parser(
+        "paper-eval",
+        help="re-evaluate a compare folder's models under the paper's protocol (first-AV crash ends, best 90 of 100)",
+    )
+    p.add_argument("dir", type=existing_experiment, help="experiment folder written by compare / ablate")
+    add_option(p, "--eval-episodes", type=positive_int, default=PAPER_EPISODES, help="test episodes per model")
+    add_option(p, "--keep", type=positive_int, default=PAPER_KEPT, help="best episodes (by reward) averaged")
+    p.add_argument("--rows", nargs="+", help="only these rows (labels as in table.md); default: every row")
+    p.add_argument("--reference", default="MQLC", help="the row whose probability of improvement is computed")
+    p.set_defaults(func=cmd_paper_eval)
+    return p
+
+
 def add_experiment_parsers(subparsers: Any) -> None:
     """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
     for add in (
@@ -408,5 +433,6 @@ def add_experiment_parsers(subparsers: Any) -> None:
         add_record_parser,
         add_table_parser,
         add_stats_parser,
+        add_paper_eval_parser,
     ):
         add(subparsers)
