@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from sb3_mqlc.common.threads import default_threads, set_threads
 from sb3_mqlc.envs import ENV_ID, MultiAgentHighwayEnv, register_envs
 from sb3_mqlc.mqlc import MQLC, QCOMBO, MQLCPolicy, MultiAgentHighwayPolicy
 from sb3_mqlc.qmix import QMIX
@@ -10,6 +11,7 @@ from sb3_mqlc.vdn import VDN
 __version__ = (Path(__file__).parent / "version.txt").read_text().strip()
 
 register_envs()
+set_threads(default_threads())  # one torch thread unless the user chose (sb3_mqlc.common.threads)
 
 __all__ = [
     "ENV_ID",
@@ -21,4 +23,5 @@ __all__ = [
     "MultiAgentHighwayPolicy",
     "MultiAgentHighwayEnv",
     "__version__",
+    "set_threads",
 ]

@@ -29,6 +29,7 @@ from sb3_mqlc.cli_options import (
     positive_int,
 )
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.threads import ENV_VARIABLE, set_threads
 from sb3_mqlc.envs import make_joint_vec_env, register_envs
 from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
@@ -116,7 +117,23 @@ def build_parser() -> argparse.ArgumentParser:
     from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
 
     add_tune_parser(sub)
+    threads_help = (
+        "torch CPU threads (default 1, or $SB3_MQLC_THREADS; compare / tune runs pass it to their workers; "
+        "a seed repeats its numbers only at the same thread count)"
+    )
+    parser.add_argument("--threads", type=positive_int, default=None, help=threads_help)
+    for leaf in _leaf_parsers(parser):  # also after the command: sb3-mqlc train --threads 2 ...
+        leaf.add_argument("--threads", type=positive_int, default=argparse.SUPPRESS, help=threads_help)
     return parser
+
+
+def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    found = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                found += _leaf_parsers(sub) or [sub]
+    return found
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -124,6 +141,9 @@ def main(argv: list[str] | None = None) -> None:
     register_envs()
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.threads is not None:
+        os.environ[ENV_VARIABLE] = str(args.threads)  # for the runs' worker processes too
+        set_threads(args.threads)
     try:
         args.func(args)
     except (ValueError, TypeError, FileNotFoundError) as exc:

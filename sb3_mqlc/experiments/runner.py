@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.threads import default_threads, set_threads
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.backends import LocalBackend, SlurmBackend
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
@@ -281,7 +282,7 @@ def run_one(
     done = load_result(spec, out)
     if done is not None:
         return done
-    torch.set_num_threads(1)
+    set_threads(default_threads() or 1)  # one thread per run unless SB3_MQLC_THREADS / --threads says more
     register_envs()
     algo = get_algo(spec.algo)
     seed = check_training_seed(spec.seed)

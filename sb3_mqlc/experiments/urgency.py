@@ -5,9 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_mqlc.common.threads import default_threads, set_threads
 from sb3_mqlc.common.urgency import urgency
 from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.experiments.algos import get_algo
@@ -49,7 +49,7 @@ def collect_urgency(
     :param progress_bar: show SB3's progress bar
     :return: the flat array of urgencies and the trained model
     """
-    torch.set_num_threads(1)
+    set_threads(default_threads() or 1)  # one thread per run unless SB3_MQLC_THREADS / --threads says more
     spec = get_algo(algo)
     venv = make_joint_vec_env(scenario, n_envs=1, seed=seed, config=spec.make_env_config(config))
     model = spec.build(venv, seed, dict(hyperparams or {}))

@@ -82,7 +82,6 @@ def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="node features per frame (see GCNGRUPredictor)",
     )
     train.add_argument("--device", default="cpu")
-    train.add_argument("--threads", type=positive_int, default=None, help="torch CPU threads (default: torch's)")
     train.add_argument("--no-progress", action="store_true")
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
@@ -139,7 +138,7 @@ def run_predictor_command(args: argparse.Namespace) -> int:
             seed=args.seed,
             device=args.device,
             progress=not args.no_progress,
-            threads=args.threads,
+            threads=getattr(args, "threads", None),
         )
         predictor, report = train_predictor(args.kind, data, config, **kwargs)
         meta = {

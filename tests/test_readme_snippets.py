@@ -1,0 +1,44 @@
+"""Every Python block of README.md runs, as written, on a budget made tiny by a switch.
+
+The switch, not an edit of the text: ``OffPolicyAlgorithm.learn`` is capped at ``DOCS_BUDGET`` timesteps
+(each snippet's ``total_timesteps`` stays as printed) and the blocks run in a scratch folder, each
+in a fresh namespace: a reader copies one snippet, so each must stand alone. A block that fails (a
+``NameError``, a renamed argument) fails CI.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS_BUDGET = 160
+"""Timesteps any ``learn`` in a snippet actually trains (past MQLC's 100 learning_starts)."""
+BLOCK = re.compile(r"^```python\n(.*?)^```", re.MULTILINE | re.DOTALL)
+
+
+def python_blocks(page: Path) -> list[str]:
+    return BLOCK.findall(page.read_text())
+
+
+def test_readme_has_python_blocks():
+    assert len(python_blocks(ROOT / "README.md")) >= 2
+
+
+def test_every_readme_python_block_runs(tmp_path, monkeypatch):
+    learn = OffPolicyAlgorithm.learn
+
+    def tiny_learn(self, total_timesteps, *args, **kwargs):
+        kwargs.pop("progress_bar", None)  # tqdm's bar is noise in a test log
+        return learn(self, min(int(total_timesteps), DOCS_BUDGET), *args, **kwargs)
+
+    monkeypatch.setattr(OffPolicyAlgorithm, "learn", tiny_learn)  # under every algorithm's own learn()
+    monkeypatch.chdir(tmp_path)
+    for i, block in enumerate(python_blocks(ROOT / "README.md")):
+        try:
+            exec(compile(block, f"README.md python block {i + 1}", "exec"), {"__name__": "__readme__"})  # noqa: S102 - our own docs
+        except Exception as exc:  # the block and its error, not a bare traceback into exec
+            pytest.fail(f"README.md python block {i + 1} failed: {type(exc).__name__}: {exc}\n{block}")
