@@ -13,7 +13,9 @@
    runs in interleaved rounds (a chunk of each in turn) so a busier moment of a shared machine hits
    all alike. Each run's time is split into simulation (``VecEnv.step``), action selection
    (``predict`` in SB3's ``_sample_action``) and gradient steps (``train``); the rest is SB3's loop
-   and the replay buffer.
+   and the replay buffer. The grids' ``mqlc`` row (intention ``gcn_gru`` on) and ``mqlc-authors``
+   (the authors' schedule) are measured as ``compare`` builds them, with the intention features
+   (histories and predictor, inside the env step) split out of the simulation.
 4. ``predict`` on ``dense`` (5 agents, top-2): the network time and the full ``model.predict``.
 
     python benchmarks/mqlc_speed.py --timesteps 1200 --rounds 3 --threads 1
@@ -43,6 +45,8 @@ from sb3_mqlc import MQLC, QCOMBO
 from sb3_mqlc.baselines.dqn import make_dqn
 from sb3_mqlc.common.replay_ratio import keep_replay_ratio
 from sb3_mqlc.envs import make_joint_vec_env
+from sb3_mqlc.experiments.algos import get_algo
+from sb3_mqlc.intent.features import IntentionFeatures
 
 
 def matmul_gflops(rows: int, width: int = 256, repeats: int = 200) -> float:
@@ -92,11 +96,35 @@ def timed(method: Callable[..., Any], totals: dict[str, float], key: str) -> Cal
     return wrapper
 
 
+INTENTION_SECONDS = [0.0]
+"""Seconds spent in the intention features (histories + predictor) of every env, all runs together."""
+_observe = IntentionFeatures.observe
+
+
+def _timed_observe(self: IntentionFeatures, *args: Any, **kwargs: Any) -> Any:
+    start = time.perf_counter()
+    try:
+        return _observe(self, *args, **kwargs)
+    finally:
+        INTENTION_SECONDS[0] += time.perf_counter() - start
+
+
+IntentionFeatures.observe = _timed_observe  # type: ignore[method-assign]
+
+ROWS = {"mqlc": "MQLC+intention", "mqlc-authors": "MQLC+intention, authors' schedule"}
+"""The experiments' rows benchmarked as the grids run them (intention ``gcn_gru`` on)."""
+
+
 def build(name: str, n_envs: int, seed: int, scenario: str) -> tuple[Any, TimedVecEnv, dict[str, float], int]:
     """The model on a timed VecEnv of ``n_envs`` joint envs; its time totals; timesteps per joint step."""
-    venv = TimedVecEnv(make_joint_vec_env(scenario, n_envs=n_envs, seed=seed))
+    row = next((key for key, label in ROWS.items() if label == name), None)
+    config = get_algo(row).make_env_config() if row else None
+    venv = TimedVecEnv(make_joint_vec_env(scenario, n_envs=n_envs, seed=seed, config=config))
     n_agents = int(venv.action_space.nvec.size)
-    if name == "DQN":
+    if row is not None:  # as compare builds it (the K-env replay ratio included)
+        model = get_algo(row).build(venv, seed, {})
+        per_joint = 1
+    elif name == "DQN":
         model = make_dqn(venv, seed=seed)
         per_joint = n_agents
     else:
@@ -105,23 +133,26 @@ def build(name: str, n_envs: int, seed: int, scenario: str) -> tuple[Any, TimedV
         policy = "MultiAgentHighway" if name == "MQLC" else "MlpPolicy"
         model = cls(policy, venv, seed=seed, train_freq=train_freq, gradient_steps=gradient_steps)
         per_joint = 1
-    totals = {"train": 0.0, "predict": 0.0}
+    totals = {"train": 0.0, "predict": 0.0, "intention": 0.0}
     model.train = timed(model.train, totals, "train")  # type: ignore[method-assign]
     model.predict = timed(model.predict, totals, "predict")  # type: ignore[method-assign]
     return model, venv, totals, per_joint
 
 
-def learn_speed(scenario: str, joint_steps: int, rounds: int, seed: int, n_envs_list: list[int]) -> list[dict]:
-    runs = [(name, k) for k in n_envs_list for name in ("MQLC", "QCOMBO", "DQN")]
+def learn_speed(
+    scenario: str, joint_steps: int, rounds: int, seed: int, n_envs_list: list[int], algos: list[str]
+) -> list[dict]:
+    runs = [(name, k) for k in n_envs_list for name in algos]
     built = {run: build(run[0], run[1], seed, scenario) for run in runs}
     seconds = dict.fromkeys(runs, 0.0)
     chunk = joint_steps // rounds
     for r in range(rounds):
         for run in runs:
-            model, _, _, per_joint = built[run]
-            start = time.perf_counter()
+            model, _, totals, per_joint = built[run]
+            start, intention = time.perf_counter(), INTENTION_SECONDS[0]
             model.learn(chunk * per_joint, reset_num_timesteps=r == 0)
             seconds[run] += time.perf_counter() - start
+            totals["intention"] += INTENTION_SECONDS[0] - intention
     rows = []
     for run in runs:
         model, venv, totals, per_joint = built[run]
@@ -134,7 +165,8 @@ def learn_speed(scenario: str, joint_steps: int, rounds: int, seed: int, n_envs_
                 "joint_steps": steps,
                 "steps_per_s": steps / total,
                 "updates": model._n_updates,
-                "simulation": venv.seconds / total,
+                "simulation": (venv.seconds - totals["intention"]) / total,
+                "intention": totals["intention"] / total,
                 "predict": totals["predict"] / total,
                 "train": totals["train"] / total,
                 "train_ms_per_update": 1000 * totals["train"] / max(model._n_updates, 1),
@@ -201,10 +233,14 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--skip-learn", action="store_true")
+    parser.add_argument(
+        "--algos", nargs="+", default=["MQLC", "QCOMBO", "DQN", *ROWS.values()], help="learn() rows to measure"
+    )
     args = parser.parse_args()
     th.set_num_threads(args.threads)
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch threads {args.threads}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, torch threads {args.threads}, "
+        f"torch cpu_capability {th.backends.cpu.get_cpu_capability()}"
     )
     print(f"torch {th.__version__}, numpy {np.__version__}; load average at start {os.getloadavg()[0]:.2f}")
     step = gradient_step(args.scenario, args.seed)
@@ -223,21 +259,24 @@ def main() -> None:
         f"model.predict {pred['predict_ms']:.3f} ms (median)"
     )
     if not args.skip_learn:
-        rows = learn_speed(args.scenario, args.timesteps, args.rounds, args.seed, args.n_envs)
+        rows = learn_speed(args.scenario, args.timesteps, args.rounds, args.seed, args.n_envs, args.algos)
         print(f"\nlearn() on {args.scenario!r}, interleaved in {args.rounds} rounds:")
-        print("| algo | envs | joint steps | joint steps/s | updates | ms/update | simulation | predict | train |")
-        print("|---|---|---|---|---|---|---|---|---|")
+        print(
+            "| algo | envs | joint steps | joint steps/s | updates | ms/update | simulation | intention | predict "
+            "| train |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             print(
                 f"| {r['algo']} | {r['n_envs']} | {r['joint_steps']} | {r['steps_per_s']:.0f} | {r['updates']} | "
-                f"{r['train_ms_per_update']:.2f} | {100 * r['simulation']:.0f} % | {100 * r['predict']:.0f} % | "
-                f"{100 * r['train']:.0f} % |"
+                f"{r['train_ms_per_update']:.2f} | {100 * r['simulation']:.0f} % | {100 * r['intention']:.0f} % | "
+                f"{100 * r['predict']:.0f} % | {100 * r['train']:.0f} % |"
             )
         for k in args.n_envs:
             by = {r["algo"]: r for r in rows if r["n_envs"] == k}
-            print(
-                f"K={k}: MQLC cost per joint step / DQN's = {by['DQN']['steps_per_s'] / by['MQLC']['steps_per_s']:.2f}"
-            )
+            for name in (n for n in by if n != "DQN" and "DQN" in by):
+                ratio = by["DQN"]["steps_per_s"] / by[name]["steps_per_s"]
+                print(f"K={k}: {name} cost per joint step / DQN's = {ratio:.2f}")
     print(f"load average at end {os.getloadavg()[0]:.2f}")
 
 

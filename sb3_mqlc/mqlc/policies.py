@@ -326,8 +326,12 @@ class IndividualQPolicy(BasePolicy):
         return self._predict(obs, deterministic=deterministic)
 
     def set_training_mode(self, mode: bool) -> None:
-        for name in self.trained_networks:
-            getattr(self, name).train(mode)
+        nets = [getattr(self, name) for name in self.trained_networks]
+        # SB3 calls this before every predict: nn.Module.train() walks and re-sets every submodule
+        # (~1.7 ms per call for MQLC's networks), so only do it where some module is in the other mode
+        if self.training != mode or any(m.training != mode for net in nets for m in net.modules()):
+            for net in nets:
+                net.train(mode)
         self.training = mode
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
