@@ -17,6 +17,9 @@ failed or preempted run is resubmitted by running the same command again.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import time
 import traceback
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -47,6 +50,58 @@ def run_job(
         return spec, None, traceback.format_exc()
 
 
+def _die_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """Worker initializer: end this process once its parent is gone.
+
+    A parent killed by SIGTERM (``kill``, ``timeout``, a scheduler's preemption) or SIGKILL cannot
+    shut its pool down, and spawned workers would train on, orphaned, until their runs end. A daemon
+    thread watches the parent id (the orphan is handed to init or a subreaper) and exits the worker;
+    its run resumes from its last checkpoint when the command is run again.
+    """
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(143)  # as a SIGTERM would: no cleanup of a half-done run, the checkpoints stay
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+@contextlib.contextmanager
+def _workers_end_with_this_process() -> Iterator[None]:
+    """While active, SIGTERM / SIGINT of this process first kill its multiprocessing children (the
+    pool's workers: a worker busy importing or training would otherwise notice its parent's end
+    only through :func:`_die_with_parent`), then take their usual course."""
+    import multiprocessing
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # signal handlers live in the main thread
+        yield
+        return
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+
+    def end_workers(signum: int, frame: Any) -> None:
+        for child in multiprocessing.active_children():
+            child.kill()
+        handler = previous[signal.Signals(signum)]
+        if callable(handler):
+            handler(signum, frame)
+        else:  # SIG_DFL (or SIG_IGN): restore it and let the signal do what it would have done
+            signal.signal(signum, handler or signal.SIG_DFL)
+            if handler != signal.SIG_IGN:
+                os.kill(os.getpid(), signum)
+
+    for sig in previous:
+        signal.signal(sig, end_workers)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 @dataclass
 class LocalBackend:
     """Runs on this machine: in this process (``workers=1``) or in ``workers`` spawned processes.
@@ -72,7 +127,12 @@ class LocalBackend:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
+        with (
+            ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+            ) as pool,
+            _workers_end_with_this_process(),
+        ):
             futures = [
                 pool.submit(run_job, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
                 for i, spec in enumerate(specs)

@@ -150,6 +150,9 @@ def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:
     data = load_hyperparams(path or None)
     if not all(isinstance(v, dict) for v in data.values()):
         raise ValueError(f"{path}: expected a mapping algo name -> mapping of keyword arguments")
+    unknown = sorted(set(data) - set(ALGOS))
+    if unknown:  # a typo (``qcmbo:``) would otherwise leave that row at its defaults without a word
+        raise ValueError(f"{path}: unknown algorithm name(s) {unknown}; the names are {sorted(ALGOS)}")
     return data
 
 

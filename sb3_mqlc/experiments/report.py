@@ -64,7 +64,8 @@ def row_stats(results: Results, rows: Sequence[str], reference: str = REFERENCE_
         rs = row_results(results, row)
         if not rs:
             continue
-        entry: dict[str, Any] = {"seeds": len(rs), "train_seeds": [s.seed for s in results if s.row == row]}
+        seeds = sorted(s.seed for s in results if s.row == row)  # the order of row_results' per_seed values
+        entry: dict[str, Any] = {"seeds": len(rs), "train_seeds": seeds}
         for metric in METRICS:
             scores = seed_means(rs, metric)
             mean, half = mean_ci(scores)

@@ -70,6 +70,8 @@ __all__ = [
 ]
 
 RESULT_FILE = "result.json"
+ERROR_FILE = "error.txt"
+"""Written into a run folder when the run fails; removed when a later attempt succeeds."""
 
 
 def machine() -> dict[str, Any]:
@@ -363,6 +365,7 @@ def run_one(
     tmp.write_text(json.dumps(result, indent=1))
     os.replace(tmp, run_dir / RESULT_FILE)
     shutil.rmtree(checkpoints, ignore_errors=True)
+    (run_dir / ERROR_FILE).unlink(missing_ok=True)  # an earlier attempt's failure, now stale
     return result
 
 
@@ -502,7 +505,7 @@ class Experiment:
         else:
             self.failures[spec] = error or "unknown error"
             (spec.run_dir(self.out)).mkdir(parents=True, exist_ok=True)
-            (spec.run_dir(self.out) / "error.txt").write_text(error or "")
+            (spec.run_dir(self.out) / ERROR_FILE).write_text(error or "")
 
     # ---- outputs ------------------------------------------------------------------------
     def rows(self) -> list[str]:
