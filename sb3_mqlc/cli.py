@@ -29,9 +29,10 @@ from sb3_mqlc.cli_options import (
     positive_int,
 )
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
 from sb3_mqlc.common.threads import ENV_VARIABLE, set_threads
 from sb3_mqlc.envs import make_joint_vec_env, register_envs
-from sb3_mqlc.experiments.algos import ALGOS, get_algo, load_hyperparams
+from sb3_mqlc.experiments.algos import ALGOS, algo_of_model, get_algo, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
 from sb3_mqlc.experiments.protocol import eval_seeds
 from sb3_mqlc.intent.cli import add_predictor_parser
@@ -70,35 +71,45 @@ def cmd_train(args: argparse.Namespace) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    spec = get_algo(args.algo)
+    if args.model is None and args.algo not in (None, "random"):
+        raise ValueError(f"--model is required to evaluate {args.algo!r}")
+    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
+    spec = get_algo(algo)
     config = spec.make_env_config(args.config)
     env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
     if not spec.trainable:
         policy = random_policy(env, seed=args.seed)
     else:
-        if args.model is None:
-            raise ValueError(f"--model is required to evaluate {args.algo!r}")
-        policy = spec.model_class.load(args.model, device="cpu")
-    print(format_summary(args.algo, summarize(evaluate(policy, env, eval_seeds(args.eval_episodes)))))
+        joint = issubclass(spec.model_class, JointOffPolicyAlgorithm)  # its load names both agent counts
+        venv = make_joint_vec_env(args.scenario, config=config) if joint else None
+        policy = spec.model_class.load(args.model, env=venv, device="cpu")
+    print(format_summary(algo, summarize(evaluate(policy, env, eval_seeds(args.eval_episodes)))))
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sb3-mqlc", description=(__doc__ or "").splitlines()[0])
+    version = (Path(__file__).parent / "version.txt").read_text().strip()
+    parser.add_argument("--version", action="version", version=f"sb3-mqlc {version}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     train = sub.add_parser("train", help="train one algorithm and save it")
-    train.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
+    train.add_argument("--algo", default="dqn", choices=sorted(ALGOS), help="the row to train (docs/experiments.md)")
     add_common_options(
         train, timesteps=2000, out_help="output folder (model.zip)", deprecated={"--timesteps": ["--joint-steps"]}
     )
     add_option(train, "--n-envs", type=positive_int, default=1, help="parallel joint envs (DummyVecEnv)")
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
-    train.add_argument("--progress-bar", action="store_true")
+    train.add_argument("--progress-bar", action="store_true", help="show SB3's progress bar")
     add_checkpoint_option(train)
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")
-    ev.add_argument("--algo", default="dqn", choices=sorted(ALGOS))
+    ev.add_argument(
+        "--algo",
+        default=None,
+        choices=sorted(ALGOS),
+        help="the row the model belongs to (default: read from the model file; random without --model)",
+    )
     add_option(ev, "--model", type=model_file, help="path of a saved model.zip")
     add_common_options(
         ev,
@@ -124,7 +135,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=positive_int, default=None, help=threads_help)
     for leaf in _leaf_parsers(parser):  # also after the command: sb3-mqlc train --threads 2 ...
         leaf.add_argument("--threads", type=positive_int, default=argparse.SUPPRESS, help=threads_help)
+    for each in [parser, *_all_parsers(parser)]:  # every --help shows the defaults
+        each.formatter_class = argparse.ArgumentDefaultsHelpFormatter
     return parser
+
+
+def _all_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    found = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                found += [sub, *_all_parsers(sub)]
+    return found
 
 
 def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:

@@ -100,7 +100,10 @@ def test_deprecated_spellings_still_work_and_warn(capsys, argv, dest, value):
             "argument --threshold: must be a finite number, got inf",
         ),
         (["predictor", "train", "--data", "none.npz"], "argument --data: no such file: 'none.npz'"),
-        (["compare", "--seed", "999999", "--seeds", "2"], "reaches the evaluation seeds"),
+        (["compare", "--seed", "999999", "--seeds", "2"], "would replay the evaluation episodes"),
+        # env seeds 1000 * seed + k: seed 1000 trained on evaluation episode 1 000 000's traffic
+        (["compare", "--seed", "1000", "--seeds", "1"], "goes past training seed 999"),
+        (["ablate", "--seed", "998", "--seeds", "3"], "goes past training seed 999"),
     ],
 )
 def test_bad_values_exit_with_a_clear_error_and_write_nothing(tmp_path, monkeypatch, argv, message):
@@ -172,3 +175,16 @@ def test_property_evaluate_runs_or_fails_cleanly(episodes, seed, config):
         assert f"{episodes} episodes" in out and episodes >= 1 and seed >= 0
     else:
         assert code == 2 and ERROR.search(err) and "Traceback" not in err, err
+
+
+def test_every_option_has_help_and_every_help_shows_defaults(capsys):
+    from sb3_mqlc.cli import _all_parsers
+
+    parser = build_parser()
+    for sub in [parser, *_all_parsers(parser)]:
+        assert sub.formatter_class is argparse.ArgumentDefaultsHelpFormatter, sub.prog
+        for action in sub._actions:
+            assert not action.option_strings or action.help, f"{sub.prog} {action.option_strings} has no help"
+    assert "(default: 3)" in dict(_subcommands(parser))[("compare",)].format_help()
+    code, out, _ = run(["--version"])
+    assert code == 0 and re.fullmatch(r"sb3-mqlc \d+\.\d+\.\d+\n", out)

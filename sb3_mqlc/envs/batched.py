@@ -37,8 +37,8 @@ class BatchedHighwayVecEnv(VecEnv):
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
     :param n_envs: K
     :param config: env config overrides (as for :class:`MultiAgentHighwayEnv`); ``simulation``
-        must be ``"compiled"`` (the default); ``intention`` and ``show_trajectories`` are not
-        supported here (``ValueError``: use ``DummyVecEnv``)
+        must be ``"compiled"`` (the default); ``intention``, ``show_trajectories`` and
+        ``termination="first"`` are not supported here (``ValueError``: use ``DummyVecEnv``)
     :param seed: env ``k`` is reset with ``seed + k`` at the first :meth:`reset` (``None``: unseeded)
     """
 
@@ -46,7 +46,13 @@ class BatchedHighwayVecEnv(VecEnv):
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
         config = dict(config or {})
-        for key, allowed in (("simulation", "compiled"), ("intention", None), ("show_trajectories", False)):
+        unsupported = (
+            ("simulation", "compiled"),
+            ("intention", None),
+            ("show_trajectories", False),
+            ("termination", "any"),
+        )
+        for key, allowed in unsupported:  # termination: the batched core ends an episode on any AV's crash
             if config.get(key, allowed) != allowed:
                 raise ValueError(
                     f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {config[key]!r}; "

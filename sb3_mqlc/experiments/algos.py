@@ -253,6 +253,44 @@ def get_algo(name: str) -> AlgoSpec:
     return ALGOS[name]()
 
 
+def algo_of_model(path: str | Path, algo: str | None = None) -> str:
+    """The row name to evaluate the saved model at ``path`` as: ``algo`` if given and its class can
+    load the file, else the first row (in :data:`ALGOS` order) whose class lists the saved policy
+    class and whose env observes as many features as the model (7: intention on, 5: off).
+
+    :raises ValueError: the file is not an SB3 model of this package, or ``algo`` contradicts it
+        (naming both)
+    """
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    try:
+        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+    except Exception as exc:  # noqa: BLE001 - a truncated zip, a file of another kind: one clear error
+        raise ValueError(f"{path}: not a readable SB3 model file ({type(exc).__name__}: {exc})") from None
+    policy_class = (data or {}).get("policy_class")
+    if not isinstance(policy_class, type):
+        raise ValueError(f"{path}: no policy class in its data; not an SB3 model saved by this package")
+    features = getattr((data or {}).get("observation_space"), "shape", (None,))[-1]
+
+    def loads(name: str) -> bool:
+        spec = get_algo(name)
+        return spec.trainable and policy_class in set(getattr(spec.model_class, "policy_aliases", {}).values())
+
+    if algo is not None:
+        if not loads(algo):
+            fitting = [n for n in ALGOS if loads(n)]
+            raise ValueError(
+                f"{path} holds a {policy_class.__name__} model ({', '.join(fitting) or 'no row of this package'}), not "
+                f"one --algo {algo!r} ({get_algo(algo).model_class.__name__}) loads; drop --algo or use one of those"
+            )
+        return algo
+    fitting = [n for n in ALGOS if loads(n)]
+    if not fitting:
+        raise ValueError(f"{path} holds a {policy_class.__name__} model, which no row of this package loads")
+    same_features = [n for n in fitting if ("intention" in get_algo(n).env_config) == (features == 7)]
+    return (same_features or fitting)[0]
+
+
 def load_hyperparams(path: str | None) -> dict:
     """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
     if path is None:

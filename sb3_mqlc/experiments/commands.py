@@ -39,7 +39,7 @@ from sb3_mqlc.cli_options import (
 )
 from sb3_mqlc.envs.presets import PRESETS
 from sb3_mqlc.experiments.algos import ABLATION_ALGOS, ALGOS, COMPARISON_ALGOS, load_hyperparams
-from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, MAX_RUN_SEED, RUN_SEED_STRIDE
 
 PREDICTOR_LABELS = {
     "gcn_gru": "GCN+GRU",
@@ -157,9 +157,11 @@ def _hyperparams_file(path: str | None) -> dict[str, dict[str, Any]]:
 
 
 def _seeds(args: argparse.Namespace) -> list[int]:
-    if args.seed + args.seeds > EVAL_SEED_OFFSET:
+    if args.seed + args.seeds - 1 > MAX_RUN_SEED:
         raise ValueError(
-            f"--seed {args.seed} with --seeds {args.seeds} reaches the evaluation seeds ({EVAL_SEED_OFFSET}+)"
+            f"--seed {args.seed} with --seeds {args.seeds} goes past training seed {MAX_RUN_SEED}: a run's envs are "
+            f"seeded {RUN_SEED_STRIDE} * seed + k, and from seed {MAX_RUN_SEED + 1} on they would replay the "
+            f"evaluation episodes ({EVAL_SEED_OFFSET}+)"
         )
     return list(range(args.seed, args.seed + args.seeds))
 
@@ -192,7 +194,9 @@ def cmd_compare(args: argparse.Namespace) -> None:
 
 def add_compare_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("compare", help="train and evaluate several algorithms x seeds (Table 5, Figure 5)")
-    p.add_argument("--algos", nargs="+", default=list(COMPARISON_ALGOS), choices=sorted(ALGOS))
+    p.add_argument(
+        "--algos", nargs="+", default=list(COMPARISON_ALGOS), choices=sorted(ALGOS), help="the rows to compare"
+    )
     _add_budget_args(p)
     p.set_defaults(func=cmd_compare)
     return p
@@ -209,7 +213,9 @@ def cmd_ablate(args: argparse.Namespace) -> None:
 
 def add_ablate_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("ablate", help="MQLC without each of its parts (Table 8, Figure 8)")
-    p.add_argument("--algos", nargs="+", default=list(ABLATION_ALGOS), choices=sorted(ALGOS))
+    p.add_argument(
+        "--algos", nargs="+", default=list(ABLATION_ALGOS), choices=sorted(ALGOS), help="the rows of the ablation"
+    )
     _add_budget_args(p)
     p.set_defaults(func=cmd_ablate)
     return p
@@ -234,7 +240,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 def add_sweep_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("sweep", help="one hyperparameter over several values (Tables 6-7, Figure 6)")
-    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
+    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS), help="the row to train")
     p.add_argument("--param", required=True, help="keyword argument of the algorithm, e.g. reg_coef, urgency_threshold")
     p.add_argument("--values", nargs="+", required=True, help="values (parsed as YAML: 0.3, 2, true, ...)")
     _add_budget_args(p)
@@ -261,7 +267,7 @@ def cmd_predictors(args: argparse.Namespace) -> None:
 
 def add_predictors_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("predictors", help="MQLC with each intention predictor (Table 9)")
-    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
+    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS), help="the row to train")
     p.add_argument(
         "--predictors",
         nargs="+",
@@ -296,7 +302,7 @@ def cmd_urgency(args: argparse.Namespace) -> None:
 
 def add_urgency_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("urgency", help="histogram and pie chart of decision urgency (Figure 7)")
-    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
+    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS), help="the row to train")
     add_common_options(
         p,
         timesteps=1000,
@@ -315,16 +321,17 @@ def cmd_record(args: argparse.Namespace) -> None:
 
     from sb3_mqlc.baselines.random_agent import RandomAgent
     from sb3_mqlc.envs import register_envs
-    from sb3_mqlc.experiments.algos import get_algo
+    from sb3_mqlc.experiments.algos import algo_of_model, get_algo
     from sb3_mqlc.experiments.record import record_episode, save_gif, save_strip
 
     register_envs()
-    spec = get_algo(args.algo)
+    if args.model is None and args.algo not in (None, "random"):
+        raise ValueError(f"--model is required to record {args.algo!r}")
+    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
+    spec = get_algo(algo)
     config = spec.make_env_config(args.config)
     threshold, urgency_config = args.threshold, None
-    if args.algo == "random" or args.model is None:
-        if args.algo != "random":
-            raise ValueError(f"--model is required to record {args.algo!r}")
+    if algo == "random":
         env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
         policy = RandomAgent.from_env(env, seed=args.seed)
         env.close()
@@ -345,7 +352,12 @@ def cmd_record(args: argparse.Namespace) -> None:
 
 def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("record", help="render an episode with agent ids and priorities (Figure 9)")
-    p.add_argument("--algo", default="mqlc", choices=sorted(ALGOS))
+    p.add_argument(
+        "--algo",
+        default=None,
+        choices=sorted(ALGOS),
+        help="the row the model belongs to (default: read from the model file; random without --model)",
+    )
     add_option(p, "--model", type=model_file, help="saved model.zip (not needed for --algo random)")
     add_common_options(
         p,
@@ -356,7 +368,7 @@ def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
         out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg)",
     )
     p.add_argument("--threshold", type=finite_float, help="urgency threshold (default: the model's, else 1)")
-    p.add_argument("--fps", type=positive_float, default=2.0)
+    p.add_argument("--fps", type=positive_float, default=2.0, help="frames per second of the GIF")
     p.add_argument("--strip-end", type=non_negative_int, help="last frame of the 3-frame PNG strip (default: the last)")
     p.set_defaults(func=cmd_record)
     return p

@@ -23,7 +23,7 @@ import numpy as np
 
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
-from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, eval_seeds
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, RUN_SEED_STRIDE, eval_seeds
 from sb3_mqlc.experiments.stats import format_ci, format_interval, probability_of_improvement_ci
 
 PAPER_EPISODES = 100
@@ -102,7 +102,7 @@ def _policies(spec: Any, run_dir: Path) -> dict[str, Any]:
 
     algo = get_algo(spec.algo)
     if not algo.trainable:
-        venv = make_joint_vec_env(spec.scenario, seed=spec.seed * 1000, config=spec.env_config())
+        venv = make_joint_vec_env(spec.scenario, seed=spec.seed * RUN_SEED_STRIDE, config=spec.env_config())
         return {"final": algo.build(venv, spec.seed, dict(spec.hyperparams))}
     models = {}
     for name, file in (("final", "model.zip"), ("best", "best_model.zip")):

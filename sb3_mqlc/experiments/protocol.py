@@ -23,3 +23,27 @@ def check_training_seed(seed: int) -> int:
             f"training seeds must lie in [0, {EVAL_SEED_OFFSET}) to stay disjoint from evaluation seeds, got {seed}"
         )
     return int(seed)
+
+
+RUN_SEED_STRIDE = 1000
+"""A runner's run with training seed ``s`` seeds its env ``k`` with ``RUN_SEED_STRIDE * s + k``
+(the committed grids' seeding), so ``s`` must stay below ``EVAL_SEED_OFFSET / RUN_SEED_STRIDE``."""
+MAX_RUN_SEED = EVAL_SEED_OFFSET // RUN_SEED_STRIDE - 1
+"""The largest training seed of ``compare`` / ``ablate`` / ``sweep`` / ``predictors`` runs (999)."""
+
+
+def check_run_seed(seed: int, n_envs: int = 1) -> int:
+    """``seed`` if a runner's run with it (env seeds ``1000 * seed + k``, ``k < n_envs``) stays below the
+    evaluation seeds (and so below the curve and tuning validation seeds), else ``ValueError``.
+
+    Without the bound, ``--seed 1000`` would train on exactly the traffic of evaluation episode
+    1 000 000 (and from 1 500 on the curve's, from 2 000 on the tuning validation's).
+    """
+    check_training_seed(seed)
+    if not 1 <= int(n_envs) <= RUN_SEED_STRIDE or int(seed) > MAX_RUN_SEED:
+        raise ValueError(
+            f"a run's training seed must lie in [0, {MAX_RUN_SEED}] with 1..{RUN_SEED_STRIDE} envs (its envs are "
+            f"seeded {RUN_SEED_STRIDE} * seed + k, below the evaluation seeds {EVAL_SEED_OFFSET}+), got seed {seed} "
+            f"with {n_envs} envs"
+        )
+    return int(seed)

@@ -48,7 +48,7 @@ from sb3_mqlc.common.threads import default_threads, set_threads
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.backends import LocalBackend, SlurmBackend
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
-from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, check_training_seed, eval_seeds
+from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, RUN_SEED_STRIDE, check_run_seed, eval_seeds
 from sb3_mqlc.experiments.report import combined_table as _combined_table
 from sb3_mqlc.experiments.report import full_markdown, seed_means, write_curves_csv, write_episodes_csv, write_report
 from sb3_mqlc.experiments.stats import format_ci, mean_ci
@@ -287,12 +287,12 @@ def run_one(
     set_threads(default_threads() or 1)  # one thread per run unless SB3_MQLC_THREADS / --threads says more
     register_envs()
     algo = get_algo(spec.algo)
-    seed = check_training_seed(spec.seed)
+    seed = check_run_seed(spec.seed, spec.n_envs)
     env_config = spec.env_config()
     run_dir = spec.run_dir(out)
     run_dir.mkdir(parents=True, exist_ok=True)
 
-    venv = make_joint_vec_env(spec.scenario, n_envs=spec.n_envs, seed=seed * 1000, config=env_config)
+    venv = make_joint_vec_env(spec.scenario, n_envs=spec.n_envs, seed=seed * RUN_SEED_STRIDE, config=env_config)
     n_agents = int(venv.action_space.nvec.size)
     eval_env = gym.make("MultiAgentHighway-v0", scenario=spec.scenario, config=env_config)
     model = algo.build(venv, seed, dict(spec.hyperparams))

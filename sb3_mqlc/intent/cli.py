@@ -54,21 +54,21 @@ def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
         choices=["random_idle", "random"],
         help="AV driving policy: IDLE with prob --idle-prob, else uniform available action",
     )
-    collect.add_argument("--idle-prob", type=fraction, default=0.5)
-    collect.add_argument("--no-progress", action="store_true")
+    collect.add_argument("--idle-prob", type=fraction, default=0.5, help="probability of IDLE in the driving policy")
+    collect.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     train = sub.add_parser("train", help="train a learned predictor with MSE")
-    train.add_argument("--kind", default="gcn_gru", choices=["gcn_gru", "lstm"])
+    train.add_argument("--kind", default="gcn_gru", choices=["gcn_gru", "lstm"], help="predictor architecture")
     train.add_argument(
         "--data", nargs="+", type=existing_file, required=True, help="training .npz files (collect's output)"
     )
     add_common_options(
         train, scenario=None, config=False, seed_type=non_negative_int, seed_help="seed", out_help="output weights .pt"
     )
-    train.add_argument("--epochs", type=positive_int, default=100)
-    train.add_argument("--batch-size", type=positive_int, default=64)
-    train.add_argument("--lr", type=positive_float, default=1e-3)
-    train.add_argument("--weight-decay", type=non_negative_float, default=0.0)
+    train.add_argument("--epochs", type=positive_int, default=100, help="passes over the training set")
+    train.add_argument("--batch-size", type=positive_int, default=64, help="samples per gradient step")
+    train.add_argument("--lr", type=positive_float, default=1e-3, help="Adam learning rate")
+    train.add_argument("--weight-decay", type=non_negative_float, default=0.0, help="Adam weight decay")
     train.add_argument("--val-fraction", type=fraction, default=0.15, help="share of episodes held out")
     train.add_argument("--patience", type=positive_int, default=10, help="early stopping: epochs without improvement")
     train.add_argument("--hidden", type=positive_int, default=256, help="hidden width (the paper's 256)")
@@ -81,8 +81,8 @@ def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
         choices=["position_velocity", "position"],
         help="node features per frame (see GCNGRUPredictor)",
     )
-    train.add_argument("--device", default="cpu")
-    train.add_argument("--no-progress", action="store_true")
+    train.add_argument("--device", default="cpu", help="torch device (cpu, cuda, ...)")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
     evaluate.add_argument(

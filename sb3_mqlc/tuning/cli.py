@@ -33,7 +33,9 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         description="An Optuna study of one algorithm on one scenario (rl-zoo3 conventions).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable)
+    p.add_argument(
+        "--algo", default="mqlc" if "mqlc" in tunable else tunable[0], choices=tunable, help="the row to tune"
+    )
     add_common_options(
         p,
         seed_help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
@@ -58,7 +60,7 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         help="stop once the study holds this many trials from all workers (complete, pruned, running)",
     )
     p.add_argument("--n-evaluations", type=positive_int, default=4, help="evaluations per trial (the pruner's steps)")
-    p.add_argument("--n-envs", type=positive_int, default=1)
+    p.add_argument("--n-envs", type=positive_int, default=1, help="parallel joint envs per trial (DummyVecEnv)")
     p.add_argument(
         "--storage",
         default=None,
@@ -66,8 +68,8 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         "default <out>/study.log",
     )
     p.add_argument("--study-name", default=None, help="default <algo>-<scenario>")
-    p.add_argument("--sampler", default="tpe", choices=["tpe", "random"])
-    p.add_argument("--pruner", default="median", choices=["median", "halving", "none"])
+    p.add_argument("--sampler", default="tpe", choices=["tpe", "random"], help="Optuna sampler")
+    p.add_argument("--pruner", default="median", choices=["median", "halving", "none"], help="Optuna pruner")
     p.add_argument(
         "--n-startup-trials", type=non_negative_int, default=5, help="random trials before TPE and the median pruner"
     )
@@ -75,7 +77,7 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
     add_checkpoint_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip the Optuna plots")
-    p.add_argument("--verbose", type=non_negative_int, default=0)
+    p.add_argument("--verbose", type=non_negative_int, default=0, help="SB3 verbosity of each trial")
     p.set_defaults(func=cmd_tune)
     return p
 

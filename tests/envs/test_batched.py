@@ -66,6 +66,9 @@ def test_batched_seeds_and_errors():
         BatchedHighwayVecEnv("sparse", config={"intention": "constant_velocity"})
     with pytest.raises(ValueError, match="simulation"):
         BatchedHighwayVecEnv("sparse", config={"simulation": "reference"})
+    # the batched core ends an episode on any AV's crash: the authors' rule was silently ignored
+    with pytest.raises(ValueError, match=r"config\['termination'\] = 'any', got 'first'"):
+        BatchedHighwayVecEnv("sparse", config={"termination": "first"})
     with pytest.raises(ValueError, match="n_envs"):
         BatchedHighwayVecEnv("sparse", n_envs=0)
     with pytest.raises(ValueError, match="vec_env_cls"):

@@ -39,3 +39,13 @@ def test_an_unknown_row_name_in_hyperparams_is_refused(tmp_path, capsys):
         main(["compare", "--algos", "qcombo", "--hyperparams", str(hp), "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "unknown algorithm name(s) ['qcmbo']" in err and "'qcombo'" in err
+
+
+def test_a_run_seed_whose_envs_reach_the_evaluation_seeds_is_refused(tmp_path):
+    from sb3_mqlc.experiments.protocol import check_run_seed
+
+    assert check_run_seed(999) == 999
+    with pytest.raises(ValueError, match=r"training seed must lie in \[0, 999\]"):
+        run_one(RunSpec(algo="const-idle", seed=1000, scenario="sparse", eval_points=0, config=TINY), tmp_path)
+    with pytest.raises(ValueError, match="with 1001 envs"):
+        check_run_seed(0, n_envs=1001)
