@@ -42,11 +42,13 @@ def plot_curves(
     title: str = "",
     ylabel: str | None = None,
     finals: dict[str, Sequence[float]] | None = None,
+    episodes_per_point: int | None = None,
 ) -> Path:
     """Mean over seeds with a min-max band, one line per row; saved as PNG at ``path``.
 
     :param finals: optional per-seed final-evaluation means per row, drawn as a second panel
         (mean and min-max over seeds)
+    :param episodes_per_point: evaluation episodes each curve point averages (said in the title)
     """
     plt = _pyplot()
     if finals:
@@ -57,7 +59,8 @@ def plot_curves(
     for i, (row, runs) in enumerate(curves.items()):
         steps, values = align_curves(runs, metric)
         color = colors[row] = plt.cm.tab10(i % 10)
-        ax.plot(steps, values.mean(axis=0), color=color, label=f"{row} ({len(runs)} seeds)", lw=1.8)
+        seeds = f"{len(runs)} seed{'s' if len(runs) != 1 else ''}"
+        ax.plot(steps, values.mean(axis=0), color=color, label=f"{row} ({seeds})", lw=1.8)
         ax.fill_between(steps, values.min(axis=0), values.max(axis=0), color=color, alpha=0.08, lw=0)
     if finals:
         rows = list(finals)
@@ -78,7 +81,10 @@ def plot_curves(
             metric, metric
         )
     )
-    ax.set_title(title or "Training curves (deterministic evaluation; band = min-max over seeds)", fontsize=10)
+    per_point = f"; a point: {episodes_per_point} episodes per seed" if episodes_per_point else ""
+    ax.set_title(
+        (title or "Training curves (deterministic evaluation; band = min-max over seeds)") + per_point, fontsize=10
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     return _save(plt, fig, path)

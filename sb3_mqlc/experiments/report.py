@@ -89,6 +89,13 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
+def _few_seeds(*counts: int) -> str | None:
+    """``"n/a (1 seed)"`` when a statistic's sample has fewer than 2 seeds: its interval would print
+    as a point and P(reference >) as 0 or 1, which reads as certainty (``None``: enough seeds)."""
+    fewest = min(counts)
+    return None if fewest >= 2 else f"n/a ({fewest} seed{'s' if fewest != 1 else ''})"
+
+
 def _interval(entry: dict[str, Any]) -> str:
     low = math.nan if entry["low"] is None else entry["low"]
     return format_interval(entry["value"], low, entry["high"] if entry["high"] is not None else math.nan)
@@ -142,10 +149,11 @@ def markdown_table(
             lines.append(f"| {row} | {status} |" + " |" * (3 + with_poi) + " 0 | | |")
             continue
         cells = [format_ci(seed_means(rs, metric)) for metric in METRICS]
-        cells.append(_interval(_json_safe(stats[row]["reward"]["iqm"])))
+        cells.append(_few_seeds(len(rs)) or _interval(_json_safe(stats[row]["reward"]["iqm"])))
         if with_poi:
             poi = stats[row]["reward"].get(f"p_{reference.lower()}_better")
-            cells.append("—" if poi is None else _interval(_json_safe(poi)))
+            few = _few_seeds(len(rs), len(row_results(results, reference)))
+            cells.append("—" if poi is None else few or _interval(_json_safe(poi)))
         crash = np.mean([e["crashed"] for r in rs for e in r["episodes"]])
         minutes = np.mean([r["train_seconds"] for r in rs]) / 60
         lines.append(f"| {row} | {' | '.join(cells)} | {len(rs)} | {crash:.2f} | {minutes:.1f} min |")
@@ -200,14 +208,16 @@ def stats_markdown(stats: dict[str, Any], reference: str = REFERENCE_ROW) -> str
         "| Method | metric | per-seed means | mean ± 95 % t | IQM [95 % CI] | " + f"P({reference} >) [95 % CI] |",
         "|---|---|---|---|---|---|",
     ]
+    ref_seeds = stats.get(reference, {}).get("seeds", 0)
     for row, entry in stats.items():
         for metric in METRICS:
             m = entry[metric]
             half = math.nan if m["t_half_width"] is None else m["t_half_width"]
             mean = f"{m['mean']:.2f}" if math.isnan(half) else f"{m['mean']:.2f} ± {half:.2f}"
             per_seed = ", ".join(f"{v:.2f}" for v in m["per_seed"])
-            poi = _interval(m[key]) if key in m else "—"
-            lines.append(f"| {row} | {metric} | {per_seed} | {mean} | {_interval(m['iqm'])} | {poi} |")
+            poi = (_few_seeds(entry["seeds"], ref_seeds) or _interval(m[key])) if key in m else "—"
+            iqm = _few_seeds(entry["seeds"]) or _interval(m["iqm"])
+            lines.append(f"| {row} | {metric} | {per_seed} | {mean} | {iqm} | {poi} |")
     return "\n".join(lines) + "\n"
 
 

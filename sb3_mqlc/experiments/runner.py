@@ -530,7 +530,14 @@ class Experiment:
             if any(s.row == row for s in self.results)
         }
         if curves:
-            plot_curves(curves, self.out / "curves.png", title=self.title, finals=finals)
+            per_point = sorted({s.curve_episodes for s in self.results})
+            plot_curves(
+                curves,
+                self.out / "curves.png",
+                title=self.title,
+                finals=finals,
+                episodes_per_point=per_point[0] if len(per_point) == 1 else None,
+            )
 
     def markdown(self) -> str:
         """Table 5's layout: Length, Speed, Reward as mean ± 95 % CI over the training seeds, IQM, P(MQLC >)

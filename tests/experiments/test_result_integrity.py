@@ -12,7 +12,7 @@ from tests.helpers import TINY
 
 
 def fake_result(reward: float) -> dict:
-    return {"episodes": [{"reward": reward, "length": 10, "speed": 20.0, "crashed": False}]}
+    return {"episodes": [{"reward": reward, "length": 10, "speed": 20.0, "crashed": False}], "train_seconds": 60.0}
 
 
 def test_train_seeds_are_listed_in_the_order_of_per_seed():
@@ -49,3 +49,16 @@ def test_a_run_seed_whose_envs_reach_the_evaluation_seeds_is_refused(tmp_path):
         run_one(RunSpec(algo="const-idle", seed=1000, scenario="sparse", eval_points=0, config=TINY), tmp_path)
     with pytest.raises(ValueError, match="with 1001 envs"):
         check_run_seed(0, n_envs=1001)
+
+
+def test_one_seed_reports_no_interval_and_no_probability():
+    from sb3_mqlc.experiments.report import markdown_table, stats_markdown
+
+    results = {RunSpec(algo="mqlc", seed=0): fake_result(60.0)}
+    results.update({RunSpec(algo="dqn", seed=s): fake_result(50.0 + s) for s in (0, 1)})
+    row = {line.split(" | ")[0]: line for line in markdown_table(results, ["DQN", "MQLC"]).splitlines()}
+    assert row["| DQN"].count("n/a (1 seed)") == 1  # P(MQLC >) rests on one MQLC run; DQN's IQM has 2
+    assert row["| MQLC"].count("n/a (1 seed)") == 1  # its IQM
+    assert "1.00" not in row["| DQN"].split(" | ")[5]
+    stats = stats_markdown(row_stats(results, ["DQN", "MQLC"]))
+    assert "n/a (1 seed)" in stats and "[" not in stats.split("| DQN | reward |")[1].split("\n")[0].split(" | ")[-1]
