@@ -72,3 +72,22 @@ def test_evaluate_refuses_what_the_model_file_contradicts(models, capsys, argv, 
         main(["evaluate", *argv, "--eval-episodes", "1"])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "sb3-mqlc: error:" in err and message in err and "Traceback" not in err, err
+
+
+def test_load_refuses_another_algorithms_file_and_corrupt_files(models, tmp_path):
+    from sb3_mqlc import QMIX
+
+    with pytest.raises(ValueError, match=r"holds a MlpPolicy policy \(a VDN model\); MQLC.load expects .*use VDN.load"):
+        MQLC.load(models / "vdn.zip")
+    with pytest.raises(ValueError, match=r"\(a MQLC model\); VDN.load expects"):
+        VDN.load(models / "qcombo.zip")
+    qmix = tmp_path / "qmix.zip"
+    QMIX("MlpPolicy", make_joint_vec_env("sparse", config=TINY)).save(qmix)
+    with pytest.raises(ValueError, match=r"\(a QMIX model\); VDN.load expects"):  # QMIX's policy subclasses VDN's
+        VDN.load(qmix)
+    assert isinstance(MQLC.load(models / "qcombo.zip"), MQLC)  # QCOMBO is a switch of MQLC
+    truncated = tmp_path / "truncated.zip"
+    truncated.write_bytes((models / "mqlc.zip").read_bytes()[:2000])
+    for bad in (truncated, models / "broken.zip"):
+        with pytest.raises(ValueError, match="not a readable SB3 model file"):
+            MQLC.load(bad)

@@ -30,7 +30,7 @@ from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_nam
 from torch import nn
 
 from sb3_mqlc.common.buffers import JointReplayBuffer, JointReplayBufferSamples
-from sb3_mqlc.common.validation import check_int
+from sb3_mqlc.common.validation import check_int, check_off_policy_kwargs
 
 SelfJointOffPolicyAlgorithm = TypeVar("SelfJointOffPolicyAlgorithm", bound="JointOffPolicyAlgorithm")
 
@@ -105,6 +105,15 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
         seed: int | None,
         device: th.device | str,
     ) -> None:
+        # every joint algorithm's SB3 settings, with the errors of sb3_mqlc.common.validation (VDN and
+        # QMIX had SB3's bare AssertionError for "0.001" and accepted inf); a NumPy scalar rate is a
+        # valid float that SB3's schedule check refuses, so it is passed on as one
+        settings = {
+            name: value for name, value in locals().items() if name not in ("self", "policy", "env", "__class__")
+        }
+        check_off_policy_kwargs(settings)
+        if isinstance(learning_rate, (np.floating, np.integer)):
+            learning_rate = float(learning_rate)
         super().__init__(
             policy,
             env,
@@ -277,7 +286,9 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
         force_reset: bool = True,
         **kwargs: Any,
     ) -> SelfJointOffPolicyAlgorithm:
-        """SB3's ``load``, plus a ``ValueError`` naming both agent counts when ``env`` has another N."""
+        """SB3's ``load``, plus a ``ValueError`` naming the file when it is not a model of this class
+        (unreadable, or another algorithm's) and naming both agent counts when ``env`` has another N."""
+        check_saved_class(cls, path, device, custom_objects)
         if env is not None:
             check_agent_count(path, env, device, custom_objects)
         return super().load(
@@ -305,6 +316,52 @@ def base_settings(arguments: dict[str, Any], **overrides: Any) -> dict[str, Any]
         n for n in inspect.signature(JointOffPolicyAlgorithm.__init__).parameters if n not in ("self", "policy", "env")
     ]
     return {name: overrides[name] if name in overrides else arguments[name] for name in names}
+
+
+def _family(root: type[JointOffPolicyAlgorithm]) -> list[type[JointOffPolicyAlgorithm]]:
+    """``root`` and every subclass of it defined so far."""
+    subclasses: list[type[JointOffPolicyAlgorithm]] = root.__subclasses__()
+    return [root, *(c for sub in subclasses for c in _family(sub))]
+
+
+def check_saved_class(
+    cls: type[JointOffPolicyAlgorithm],
+    path: str | pathlib.Path | io.BufferedIOBase,
+    device: th.device | str = "cpu",
+    custom_objects: dict[str, Any] | None = None,
+) -> None:
+    """``ValueError`` naming the file unless it is a readable model whose policy ``cls`` builds.
+
+    A policy of one of ``cls``'s aliases passes, as does a user's subclass of one, unless it is
+    another joint algorithm's alias (QMIX's policy subclasses VDN's: ``VDN.load`` of a QMIX file
+    is refused rather than relabelled). Without this, ``MQLC.load`` of a VDN file failed with an
+    ``AttributeError`` deep in ``_setup_model``, and a truncated zip with whatever the zip reader said.
+    """
+    if isinstance(path, io.BufferedIOBase):
+        start = path.tell()
+    try:
+        data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+    except Exception as exc:  # noqa: BLE001 - a truncated zip, JSON or pickle errors: one clear error
+        raise ValueError(f"{path}: not a readable SB3 model file ({type(exc).__name__}: {exc})") from None
+    finally:
+        if isinstance(path, io.BufferedIOBase):
+            path.seek(start)
+    policy_class = (data or {}).get("policy_class")
+    if not isinstance(policy_class, type):
+        raise ValueError(f"{path}: holds no policy class; not a model saved by SB3 (expected a {cls.__name__})")
+    own = set(cls.policy_aliases.values())
+    others = {p for c in _family(JointOffPolicyAlgorithm) if c is not cls for p in c.policy_aliases.values()} - own
+    if policy_class in own or (issubclass(policy_class, tuple(own)) and policy_class not in others):
+        return
+    holder = next(
+        (c.__name__ for c in _family(JointOffPolicyAlgorithm) if policy_class in c.policy_aliases.values()), None
+    )
+    raise ValueError(
+        f"{path} holds a {policy_class.__name__} policy"
+        + (f" (a {holder} model)" if holder else "")
+        + f"; {cls.__name__}.load expects one of {sorted(p.__name__ for p in own)}"
+        + (f": use {holder}.load" if holder else "")
+    )
 
 
 def check_agent_count(

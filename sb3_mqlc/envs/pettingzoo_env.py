@@ -99,6 +99,16 @@ class MultiAgentHighwayParallelEnv(ParallelEnv):
         self._state = np.asarray(joint_obs)
         return self._split_obs(self._state), self._split_info(info)
 
+    def _agent_action(self, agent: str, action: Any) -> int:
+        """``action`` as an integer of ``agent``'s ``Discrete(n)``; a float, a bool, a string or a value
+        out of range is a ``ValueError`` naming the agent (``int()`` would truncate ``2.7`` to 2, and
+        raise ``OverflowError`` for ``inf``), the joint env's rule for its own actions."""
+        n = int(self._action_spaces[agent].n)
+        value = np.asarray(action)
+        if value.shape != () or not np.issubdtype(value.dtype, np.integer) or not 0 <= int(value) < n:
+            raise ValueError(f"the action of {agent} must be an integer in [0, {n}), got {action!r}")
+        return int(value)
+
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """One joint step with every live agent's action; all agents end together."""
         if not self.agents:
@@ -110,7 +120,7 @@ class MultiAgentHighwayParallelEnv(ParallelEnv):
                 f"actions must have exactly one entry per live agent {self.agents}; "
                 f"missing {missing}, unknown {unknown}"
             )
-        joint_action = np.array([int(actions[agent]) for agent in self.possible_agents], dtype=np.int64)
+        joint_action = np.array([self._agent_action(agent, actions[agent]) for agent in self.possible_agents])
         joint_obs, _, terminated, truncated, info = self.env.step(joint_action)
         self._state = np.asarray(joint_obs)
         agent_rewards = np.asarray(info["agent_rewards"], dtype=np.float64).reshape(len(self.possible_agents))

@@ -244,6 +244,8 @@ class MQLC(JointOffPolicyAlgorithm):
             self.n_agents, self.n_actions = check_joint_spaces(
                 self.observation_space, self.action_space, self._joint_action_bound()
             )
+        if isinstance(global_learning_rate, (np.floating, np.integer)):  # valid, but SB3's schedules want a float
+            global_learning_rate = float(global_learning_rate)
         self.global_learning_rate = global_learning_rate
         self.exploration = exploration
         self.boltzmann_initial_temperature = boltzmann_initial_temperature

@@ -7,6 +7,8 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("pettingzoo")
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
@@ -115,3 +117,27 @@ def test_torchrl_collects_a_rollout_equal_to_the_parallel_env():
         assert td["next", "av", "terminated"][t, :, 0].tolist() == [terms["av_0"], terms["av_1"]]
         assert td["next", "av", "truncated"][t, :, 0].tolist() == [truncs["av_0"], truncs["av_1"]]
     assert replay.agents == []  # the view ended where TorchRL's rollout ended
+
+
+@pytest.mark.parametrize("bad", [2.7, -0.5, np.float32(3.9), True, "3", 10**20, float("inf"), 5, -1, [1], None])
+def test_an_action_that_is_not_an_integer_in_range_is_refused_naming_the_agent(bad):
+    # int() used to truncate 2.7, -0.5, np.float32(3.9), True and "3" into actions, and to raise
+    # OverflowError for 10**20 or inf
+    env = parallel_env("sparse", TINY)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"the action of av_1 must be an integer in \[0, 5\)"):
+        env.step({"av_0": 1, "av_1": bad, "av_2": 1})
+    env.step({"av_0": np.int8(1), "av_1": np.array(4), "av_2": 0})  # any integer kind in range steps
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.one_of(st.floats(allow_nan=True), st.integers(), st.booleans(), st.text(max_size=3)))
+def test_the_view_accepts_exactly_the_integers_of_the_action_space(value):
+    env = parallel_env("sparse", TINY)
+    env.reset(seed=0)
+    ok = isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 5
+    if ok:
+        env.step({"av_0": 1, "av_1": value, "av_2": 1})
+    else:
+        with pytest.raises(ValueError, match="the action of av_1"):
+            env.step({"av_0": 1, "av_1": value, "av_2": 1})

@@ -171,7 +171,7 @@ def test_compare_has_vdn_and_qmix_rows(tmp_path):
     saved = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*.zip"))
     assert any("qmix" in p for p in saved) and any("vdn" in p for p in saved), saved
     for path in tmp_path.rglob("*.zip"):
-        (QMIX if "qmix" in path.as_posix() else VDN).load(path, device="cpu")
+        (QMIX if "qmix" in path.relative_to(tmp_path).as_posix() else VDN).load(path, device="cpu")
 
 
 @pytest.mark.parametrize("cls", ALGOS)
@@ -187,3 +187,21 @@ def test_learn_refuses_a_bad_step_count(tiny_env):
         model.learn(-1)
     with pytest.raises(TypeError, match="total_timesteps"):
         model.learn(2.5)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+@pytest.mark.parametrize(
+    ("value", "error"),
+    [(float("inf"), ValueError), (0.0, ValueError), ("0.001", TypeError), (np.float32("nan"), ValueError)],
+)
+def test_bad_learning_rates_name_the_field(tiny_env, cls, value, error):
+    # VDN / QMIX accepted inf and 0 and answered "0.001" with SB3's bare AssertionError
+    with pytest.raises(error, match="learning_rate must be a finite number > 0.0"):
+        cls("MlpPolicy", tiny_env, learning_rate=value)
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_a_numpy_scalar_learning_rate_is_a_learning_rate(tiny_env, cls):
+    model = cls("MlpPolicy", tiny_env, learning_rate=np.float32(1e-3), **small("MlpPolicy"))
+    assert isinstance(model.learning_rate, float) and model.learning_rate == pytest.approx(1e-3)
+    model.learn(8)
