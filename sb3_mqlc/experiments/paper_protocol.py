@@ -241,7 +241,10 @@ def evaluate_experiment(
     results = load_experiment(out)
     if not results:
         raise ValueError(f"{out}: no finished run (no runs/*/seed*/result.json); is it a compare folder?")
-    order = list(dict.fromkeys(s.row for s in sorted(results, key=lambda s: (s.row, s.seed))))
+    from sb3_mqlc.experiments.algos import ALGOS
+
+    rank = {name: i for i, name in enumerate(ALGOS)}  # the rows in the order of table.md
+    order = list(dict.fromkeys(s.row for s in sorted(results, key=lambda s: (rank.get(s.algo, len(rank)), s.row))))
     if rows is not None:
         unknown = sorted(set(rows) - set(order))
         if unknown:
