@@ -7,15 +7,21 @@
 #
 # Only the URL goes to stdout; progress and errors go to stderr. Exits non-zero (with the reason on
 # stderr) when no server can be installed or started, so callers can skip the test visibly.
-# Settings: SB3_MQLC_PG_PORT (55432), SB3_MQLC_PG_DATA (/tmp/sb3_mqlc_pg), SB3_MQLC_PG_DB (sb3_mqlc_test).
+# Settings: SB3_MQLC_PG_PORT (55000 + K), SB3_MQLC_PG_DATA (/tmp/sb3_mqlc_pg_K), SB3_MQLC_PG_DB (sb3_mqlc_test),
+# where K (0-499) is derived from this checkout's path: two clones on one machine test side by side,
+# each with its own server (set the variables if two paths ever share a K).
 # The cluster listens on 127.0.0.1 only; user sb3_mqlc, password sb3_mqlc (a test cluster, not for data).
 set -euo pipefail
 
-PORT="${SB3_MQLC_PG_PORT:-55432}"
-DATA="${SB3_MQLC_PG_DATA:-/tmp/sb3_mqlc_pg}"
+CHECKOUT="$(cd "$(dirname "$0")/.." && pwd)"
+K=$(( $(printf '%s' "$CHECKOUT" | cksum | cut -d' ' -f1) % 500 ))
+PORT="${SB3_MQLC_PG_PORT:-$((55000 + K))}"
+DATA="${SB3_MQLC_PG_DATA:-/tmp/sb3_mqlc_pg_$K}"
 DB="${SB3_MQLC_PG_DB:-sb3_mqlc_test}"
 PGUSER_NAME=sb3_mqlc
 PGPASS=sb3_mqlc
+
+if [ "${1:-}" = "--settings" ]; then echo "$PORT $DATA"; exit 0; fi  # this checkout's port and folder
 
 log() { echo "start_postgres: $*" >&2; }
 

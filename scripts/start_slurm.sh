@@ -8,14 +8,19 @@
 #
 # Only the path goes to stdout; progress and errors go to stderr. Exits non-zero (with the reason on
 # stderr) when no scheduler can be installed or started, so callers can skip the test visibly.
-# Settings: SB3_MQLC_SLURM_DIR (/tmp/sb3_mqlc_slurm), SB3_MQLC_SLURM_PORT (56817; slurmd uses +1).
+# Settings: SB3_MQLC_SLURM_DIR (/tmp/sb3_mqlc_slurm_K), SB3_MQLC_SLURM_PORT (57000 + 2K; slurmd uses +1),
+# where K (0-499) is derived from this checkout's path, so two clones on one machine get two schedulers.
 # Daemons run as root with proctrack/linuxproc and task/none (no cgroups): a test scheduler, not a cluster.
 set -euo pipefail
 
-DIR="${SB3_MQLC_SLURM_DIR:-/tmp/sb3_mqlc_slurm}"
-PORT="${SB3_MQLC_SLURM_PORT:-56817}"
+CHECKOUT="$(cd "$(dirname "$0")/.." && pwd)"
+K=$(( $(printf '%s' "$CHECKOUT" | cksum | cut -d' ' -f1) % 500 ))
+DIR="${SB3_MQLC_SLURM_DIR:-/tmp/sb3_mqlc_slurm_$K}"
+PORT="${SB3_MQLC_SLURM_PORT:-$((57000 + 2 * K))}"
 NODE=sb3mqlc-node
 CONF="$DIR/slurm.conf"
+
+if [ "${1:-}" = "--settings" ]; then echo "$PORT $DIR"; exit 0; fi  # this checkout's port and folder
 
 log() { echo "start_slurm: $*" >&2; }
 
