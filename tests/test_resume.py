@@ -18,6 +18,7 @@ from sb3_mqlc.cli import build_parser, main
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, list_checkpoints
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.runner import RESULT_FILE, RunSpec, run_one
+from sb3_mqlc.mqlc import QCOMBO
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"controlled_vehicles": 2, "vehicles_count": 3, "duration": 6}
@@ -155,3 +156,42 @@ def test_every_training_command_takes_checkpoint_every(command, capsys):
     with pytest.raises(SystemExit):
         build_parser().parse_args([*command, "--checkpoint-every", "0"])
     assert "--checkpoint-every: must be >= 1, got 0" in capsys.readouterr().err
+
+
+def test_sigtermed_train_checkpoints_exits_143_and_resumes_exactly(tmp_path):
+    # SIGTERM (a scheduler's preemption, `kill`, `timeout`) used to kill the run mid-step: the work
+    # since the last periodic checkpoint was lost; now the run checkpoints at the next rollout start
+    hyperparams_file = tmp_path / "hp.yaml"
+    hyperparams_file.write_text(yaml.safe_dump(HYPERPARAMS))
+    joint_steps = 1200
+    args = train_args(tmp_path / "straight", hyperparams_file, joint_steps)
+    args[args.index("--checkpoint-every") + 1] = "200"
+    main(args)
+    stopped = tmp_path / "stopped"
+    args = train_args(stopped, hyperparams_file, joint_steps)
+    args[args.index("--checkpoint-every") + 1] = "200"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sb3_mqlc.cli", *args],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 240
+    while not list_checkpoints(stopped / CHECKPOINT_DIR):
+        assert proc.poll() is None, f"the run ended before its first checkpoint: {proc.stderr.read().decode()}"
+        assert time.time() < deadline, "no checkpoint appeared"
+        time.sleep(0.02)
+    first = list_checkpoints(stopped / CHECKPOINT_DIR)[-1]
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 143, proc.stderr.read().decode()
+    proc.stderr.close()
+    last = list_checkpoints(stopped / CHECKPOINT_DIR)[-1]
+    assert not (stopped / "model.zip").exists() and int(last.name.split("_")[-1]) >= int(first.name.split("_")[-1])
+    main(args)  # the same command resumes from the SIGTERM checkpoint
+    a = QCOMBO.load(tmp_path / "straight" / "model.zip", device="cpu")
+    b = QCOMBO.load(stopped / "model.zip", device="cpu")
+    assert a.num_timesteps == b.num_timesteps == joint_steps and a._episode_num == b._episode_num
+    for key, value in a.policy.state_dict().items():
+        assert th.equal(value, b.policy.state_dict()[key]), key

@@ -25,11 +25,15 @@ holds for any VecEnv that cannot be pickled.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import random
 import shutil
+import signal
+import threading
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -209,6 +213,17 @@ def restore_checkpoint(
     return Checkpoint(path, int(state["num_timesteps"]), state["extra"])
 
 
+class Preempted(SystemExit):
+    """Raised by :func:`learn_with_checkpoints` after SIGTERM once the checkpoint is written: the
+    process exits with status 143 (as SIGTERM's default would), and the same command resumes.
+
+    A ``SystemExit``, not an ``Exception``: a runner that records failed runs must not record it."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(143)
+        self.path = path
+
+
 class CheckpointCallback(BaseCallback):
     """Save a checkpoint every ``every`` timesteps (at the first rollout start past each multiple).
 
@@ -237,18 +252,22 @@ class CheckpointCallback(BaseCallback):
         self.keep = int(keep)
         self.next_save = self.every
         self.saved: list[Path] = []
+        self.stop_requested = False  # set by SIGTERM (learn_with_checkpoints)
+        self.stopped_at: Path | None = None
 
     def _on_training_start(self) -> None:
         self.next_save = (self.model.num_timesteps // self.every + 1) * self.every
 
     def _on_rollout_start(self) -> None:
-        if self.model.num_timesteps >= self.next_save:
+        if self.model.num_timesteps >= self.next_save or (self.stop_requested and self.stopped_at is None):
             extra = self.extra() if callable(self.extra) else self.extra
             self.saved.append(save_checkpoint(self.model, self.directory, self.settings, extra, self.keep))
             self.next_save = (self.model.num_timesteps // self.every + 1) * self.every
+            if self.stop_requested:  # the one consistent point of SB3's loop: stop right after it
+                self.stopped_at = self.saved[-1]
 
     def _on_step(self) -> bool:
-        return True
+        return self.stopped_at is None
 
 
 def resume_latest(
@@ -286,22 +305,47 @@ def learn_with_checkpoints(
     :param learn_kwargs: other ``learn`` arguments (``progress_bar``, ``log_interval``)
     """
     callbacks: list[BaseCallback] = [] if callback is None else [callback]
+    checkpointer = None
     if every is not None and directory is not None:
-        callbacks.append(CheckpointCallback(directory, every, settings, extra, keep))
+        checkpointer = CheckpointCallback(directory, every, settings, extra, keep)
+        callbacks.append(checkpointer)
     remaining = total_timesteps - (resumed.num_timesteps if resumed is not None else 0)
     if remaining > 0:
-        model.learn(
-            total_timesteps=remaining,
-            callback=CallbackList(callbacks),
-            reset_num_timesteps=resumed is None,
-            **learn_kwargs,
-        )
+        with _checkpoint_on_sigterm(checkpointer):
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(callbacks),
+                reset_num_timesteps=resumed is None,
+                **learn_kwargs,
+            )
+    if checkpointer is not None and checkpointer.stopped_at is not None:
+        raise Preempted(checkpointer.stopped_at)
+
+
+@contextlib.contextmanager
+def _checkpoint_on_sigterm(checkpointer: CheckpointCallback | None) -> Iterator[None]:
+    """While training with checkpoints, SIGTERM (a scheduler's preemption, ``kill``, ``timeout``) asks
+    for a checkpoint at the next rollout start and a clean stop instead of killing the process
+    mid-step; :func:`learn_with_checkpoints` then raises :class:`Preempted` (exit status 143)."""
+    if checkpointer is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def request_stop(signum: int, frame: Any) -> None:
+        checkpointer.stop_requested = True
+
+    previous = signal.signal(signal.SIGTERM, request_stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 __all__ = [
     "CHECKPOINT_DIR",
     "Checkpoint",
     "CheckpointCallback",
+    "Preempted",
     "latest_checkpoint",
     "learn_with_checkpoints",
     "list_checkpoints",

@@ -50,6 +50,18 @@ def run_job(
         return spec, None, traceback.format_exc()
 
 
+def run_job_in_worker(*args: Any) -> Outcome:
+    """:func:`run_job` in a pool worker: a run stopped by SIGTERM after its checkpoint
+    (:class:`~sb3_mqlc.common.checkpoint.Preempted`) ends the worker process, as SIGTERM would
+    have, instead of leaving it waiting for the next task."""
+    from sb3_mqlc.common.checkpoint import Preempted
+
+    try:
+        return run_job(*args)
+    except Preempted:
+        os._exit(143)
+
+
 def _die_with_parent(parent: int, poll_s: float = 0.5) -> None:
     """Worker initializer: end this process once its parent is gone.
 
@@ -69,10 +81,13 @@ def _die_with_parent(parent: int, poll_s: float = 0.5) -> None:
 
 
 @contextlib.contextmanager
-def _workers_end_with_this_process() -> Iterator[None]:
-    """While active, SIGTERM / SIGINT of this process first kill its multiprocessing children (the
+def _workers_end_with_this_process(grace_s: float = 30.0) -> Iterator[None]:
+    """While active, SIGTERM / SIGINT of this process end its multiprocessing children first (the
     pool's workers: a worker busy importing or training would otherwise notice its parent's end
-    only through :func:`_die_with_parent`), then take their usual course."""
+    only through :func:`_die_with_parent`), then take their usual course. SIGTERM is passed on and
+    the workers get ``grace_s`` to write a checkpoint and exit (a run with checkpoints stops at its
+    next rollout start, :func:`~sb3_mqlc.common.checkpoint.learn_with_checkpoints`); Ctrl-C and
+    stragglers are killed."""
     import multiprocessing
     import signal
     import threading
@@ -83,8 +98,16 @@ def _workers_end_with_this_process() -> Iterator[None]:
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
 
     def end_workers(signum: int, frame: Any) -> None:
-        for child in multiprocessing.active_children():
-            child.kill()
+        children = multiprocessing.active_children()
+        if signum == signal.SIGTERM:
+            for child in children:
+                child.terminate()
+            deadline = time.time() + grace_s
+            for child in children:
+                child.join(max(deadline - time.time(), 0.0))
+        for child in children:
+            if child.is_alive():
+                child.kill()
         handler = previous[signal.Signals(signum)]
         if callable(handler):
             handler(signum, frame)
@@ -134,7 +157,7 @@ class LocalBackend:
             _workers_end_with_this_process(),
         ):
             futures = [
-                pool.submit(run_job, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
+                pool.submit(run_job_in_worker, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
                 for i, spec in enumerate(specs)
             ]
             for future in as_completed(futures):

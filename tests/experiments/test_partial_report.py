@@ -36,7 +36,7 @@ def test_partial_report_of_the_finished_runs_only(tmp_path: Path) -> None:
     assert (runs[0].run_dir(out) / "result.json").exists() and not runs[1].run_dir(out).exists()
     table = (out / "table.md").read_text()
     assert "### partial" in table and "cmd" in table
-    assert "| Random | 3.50 | 25.00 | 15.00 | 15.00 | 1 | 0.50 |" in table  # one seed: no interval
+    assert "| Random | 3.50 | 25.00 | 15.00 | n/a (1 seed) | 1 | 0.50 |" in table  # one seed: no interval
     here = machine()
     cpu = f"{here['cpu']} ({here['cpu_capability']})"
     assert f"| Random | 0 | 15.00 | 25.00 | 0.50 | — | — | — | — | {cpu} |" in done.stdout
