@@ -42,6 +42,8 @@ def cmd_train(args: argparse.Namespace) -> None:
     spec = get_algo(args.algo)
     if not spec.trainable:
         raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
+    if (Path(args.out) / "model.zip").exists() and not args.force:  # before any work
+        raise ValueError(f"{Path(args.out) / 'model.zip'} exists; pass --force to overwrite it, or another --out")
     config = spec.make_env_config(args.config)
     venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=args.seed, config=config)
     hyperparams = load_hyperparams(args.hyperparams)
@@ -101,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")
     train.add_argument("--progress-bar", action="store_true", help="show SB3's progress bar")
     add_checkpoint_option(train)
+    train.add_argument("--force", action="store_true", help="overwrite an existing OUT/model.zip")
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")

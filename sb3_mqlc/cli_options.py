@@ -117,6 +117,23 @@ def existing_file(text: str) -> str:
     return text
 
 
+def torch_device(text: str) -> str:
+    """A torch device this machine has: ``cpu``, or ``cuda`` / ``cuda:K`` / ``mps`` where available."""
+    import torch
+
+    try:
+        device = torch.device(text)
+    except (RuntimeError, ValueError):
+        raise argparse.ArgumentTypeError(f"not a torch device: {text!r} (e.g. cpu, cuda, cuda:0)") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: this torch has no CUDA device (torch {torch.__version__}); use cpu"
+        )
+    if device.type == "mps" and not torch.backends.mps.is_available():
+        raise argparse.ArgumentTypeError(f"{text!r}: no MPS device here; use cpu")
+    return text
+
+
 def existing_experiment(text: str) -> str:
     """An experiment folder written by ``compare`` / ``ablate`` / ``sweep`` (it holds ``runs/``)."""
     if not Path(text, "runs").is_dir():

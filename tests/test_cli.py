@@ -134,3 +134,25 @@ def test_random_needs_no_training(tmp_path, capsys):
     assert_clean_error(capsys, ["train", "--algo", "random", "--out", str(tmp_path)], "'random' has nothing to train")
     main(["evaluate", "--algo", "random", "--scenario", "sparse", "--config", TINY_JSON, "--eval-episodes", "2"])
     assert "2 episodes" in capsys.readouterr().out
+
+
+def test_train_refuses_to_overwrite_a_model_without_force(tmp_path, capsys):
+    args = [
+        "train",
+        "--algo",
+        "dqn",
+        "--scenario",
+        "sparse",
+        "--config",
+        TINY_JSON,
+        "--timesteps",
+        "10",
+        "--out",
+        str(tmp_path),
+    ]
+    main(args)
+    before = (tmp_path / "model.zip").stat().st_mtime_ns
+    assert_clean_error(capsys, args, "model.zip exists; pass --force to overwrite it")
+    assert (tmp_path / "model.zip").stat().st_mtime_ns == before
+    main([*args, "--force"])
+    assert (tmp_path / "model.zip").stat().st_mtime_ns != before

@@ -101,6 +101,7 @@ def test_deprecated_spellings_still_work_and_warn(capsys, argv, dest, value):
         ),
         (["predictor", "train", "--data", "none.npz"], "argument --data: no such file: 'none.npz'"),
         (["compare", "--seed", "999999", "--seeds", "2"], "would replay the evaluation episodes"),
+        (["predictor", "train", "--device", "gpu"], "argument --device: not a torch device: 'gpu'"),
         # env seeds 1000 * seed + k: seed 1000 trained on evaluation episode 1 000 000's traffic
         (["compare", "--seed", "1000", "--seeds", "1"], "goes past training seed 999"),
         (["ablate", "--seed", "998", "--seeds", "3"], "goes past training seed 999"),
@@ -188,3 +189,21 @@ def test_every_option_has_help_and_every_help_shows_defaults(capsys):
     assert "(default: 3)" in dict(_subcommands(parser))[("compare",)].format_help()
     code, out, _ = run(["--version"])
     assert code == 0 and re.fullmatch(r"sb3-mqlc \d+\.\d+\.\d+\n", out)
+
+
+def test_a_broken_hyperparams_yaml_is_one_error_line(tmp_path):
+    bad = tmp_path / "bad.yml"
+    bad.write_text("qcombo: [1, 2\n")
+    code, _, err = run(["compare", "--algos", "qcombo", "--hyperparams", str(bad), "--out", str(tmp_path / "o")])
+    assert code == 2 and ERROR.search(err) and "not valid YAML" in err and "Traceback" not in err, err
+
+
+@pytest.mark.skipif(__import__("torch").cuda.is_available(), reason="checks the CPU-only case")
+def test_cuda_without_cuda_is_refused_by_the_cli_and_warned_by_the_api():
+    code, _, err = run(["predictor", "train", "--device", "cuda"])
+    assert code == 2 and "this torch has no CUDA device" in err
+    from sb3_mqlc import VDN
+    from sb3_mqlc.envs import make_joint_vec_env
+
+    with pytest.warns(UserWarning, match="torch sees no CUDA device: running on the CPU"):
+        VDN("MlpPolicy", make_joint_vec_env("sparse", config=json.loads(TINY_JSON)), device="cuda")

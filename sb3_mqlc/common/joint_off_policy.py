@@ -112,6 +112,10 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
             name: value for name, value in locals().items() if name not in ("self", "policy", "env", "__class__")
         }
         check_off_policy_kwargs(settings)
+        if str(device).startswith("cuda") and not th.cuda.is_available():  # SB3 falls back to the CPU silently
+            warnings.warn(
+                f"device={device!r} was asked for but torch sees no CUDA device: running on the CPU", stacklevel=3
+            )
         if isinstance(learning_rate, (np.floating, np.integer)):
             learning_rate = float(learning_rate)
         super().__init__(

@@ -295,7 +295,10 @@ def load_hyperparams(path: str | None) -> dict:
     """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
     if path is None:
         return {}
-    data = yaml.safe_load(Path(path).read_text())
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as exc:  # the parser's own words, without its traceback
+        raise ValueError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
     if data is None:  # an empty file
         return {}
     if not isinstance(data, dict):

@@ -20,6 +20,7 @@ from sb3_mqlc.cli_options import (
     non_negative_int,
     positive_float,
     positive_int,
+    torch_device,
 )
 
 
@@ -81,7 +82,7 @@ def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
         choices=["position_velocity", "position"],
         help="node features per frame (see GCNGRUPredictor)",
     )
-    train.add_argument("--device", default="cpu", help="torch device (cpu, cuda, ...)")
+    train.add_argument("--device", type=torch_device, default="cpu", help="torch device (cpu, cuda, ...)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     evaluate = sub.add_parser("evaluate", help="ADE/FDE of every predictor on held-out data")
