@@ -322,8 +322,9 @@ def cmd_record(args: argparse.Namespace) -> None:
     from sb3_mqlc.baselines.random_agent import RandomAgent
     from sb3_mqlc.envs import register_envs
     from sb3_mqlc.experiments.algos import algo_of_model, get_algo
-    from sb3_mqlc.experiments.record import record_episode, save_gif, save_strip
+    from sb3_mqlc.experiments.record import check_output, record_episode, save_gif, save_strip
 
+    check_output(args.out)  # before the episode is played
     register_envs()
     if args.model is None and args.algo not in (None, "random"):
         raise ValueError(f"--model is required to record {args.algo!r}")
@@ -364,8 +365,8 @@ def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
         seed=EVAL_SEED_OFFSET,
         seed_type=non_negative_int,
         seed_help="episode seed (default: the first evaluation seed)",
-        out="docs/figures/episode.gif",
-        out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg)",
+        out="episode.gif",
+        out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg), with a 3-frame .png strip beside it",
     )
     p.add_argument("--threshold", type=finite_float, help="urgency threshold (default: the model's, else 1)")
     p.add_argument("--fps", type=positive_float, default=2.0, help="frames per second of the GIF")

@@ -9,6 +9,7 @@ frames (the paper's t-2, t-1, t). MP4 needs ``imageio`` with ``imageio-ffmpeg`` 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,32 @@ import numpy as np
 
 RENDER_CONFIG = {"screen_width": 1400, "screen_height": 170, "scaling": 3.0, "centering_position": [0.3, 0.5]}
 """Viewer settings that fit six lanes and a few hundred metres of road."""
+
+
+OUTPUT_SUFFIXES = (".gif", ".mp4")
+
+
+def check_output(path: str | Path) -> Path:
+    """``path`` if this module can write a video there (``.gif``; ``.mp4`` with imageio), checked
+    before an episode is played: ``ValueError`` naming the path and what would fit."""
+    path = Path(path)
+    if path.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise ValueError(f"--out {str(path)!r}: the video must be a {' or '.join(OUTPUT_SUFFIXES)} file")
+    if path.suffix.lower() == ".mp4":
+        import importlib.util
+
+        if importlib.util.find_spec("imageio") is None:
+            raise ValueError(f"--out {str(path)!r}: MP4 output needs `pip install imageio imageio-ffmpeg`; use a .gif")
+    return path
+
+
+def headless() -> None:
+    """Render offscreen the way highway-env documents it (``offscreen_rendering`` and SDL's dummy
+    drivers) where no display is set, so pygame neither opens a window nor prints SDL's
+    ``XDG_RUNTIME_DIR is invalid`` on every recording."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+        os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 
 def _font(size: int = 13):
@@ -67,8 +94,12 @@ def record_episode(
     from sb3_mqlc.experiments.metrics import as_policy
 
     register_envs()
+    headless()
     env = gym.make(
-        "MultiAgentHighway-v0", scenario=scenario, config={**RENDER_CONFIG, **(config or {})}, render_mode="rgb_array"
+        "MultiAgentHighway-v0",
+        scenario=scenario,
+        config={**RENDER_CONFIG, "offscreen_rendering": True, **(config or {})},
+        render_mode="rgb_array",
     )
     sim: Any = env.unwrapped  # the highway env: config, viewer, controlled_vehicles
     lanes = sim.config["lanes_count"]

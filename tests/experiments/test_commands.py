@@ -122,3 +122,22 @@ def test_compare_with_a_preset_records_it_and_refuses_a_contradiction(tmp_path, 
     with pytest.raises(SystemExit):
         main([*args, "--out", str(tmp_path / "c"), "--backend", "slurm", "--slurm-option", "account"])
     assert "--slurm-option must be KEY=VALUE, got 'account'" in capsys.readouterr().err
+
+
+def test_record_checks_its_output_first_writes_into_the_current_folder_and_stays_quiet(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from sb3_mqlc.cli import build_parser
+
+    assert build_parser().parse_args(["record"]).out == "episode.gif"  # never into the package's docs/
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    command = [sys.executable, "-m", "sb3_mqlc.cli", "record", "--scenario", "sparse", "--config", TINY_JSON]
+    refused = subprocess.run([*command, "--out", "x.txt"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert refused.returncode == 2 and "the video must be a .gif or .mp4 file" in refused.stderr
+    assert not list(tmp_path.iterdir()), "nothing is written for a refused --out"
+    done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "episode.gif").exists() and (tmp_path / "episode.png").exists()
+    assert "XDG_RUNTIME_DIR" not in done.stderr  # SDL's headless complaint, printed on every recording
