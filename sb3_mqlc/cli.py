@@ -32,7 +32,7 @@ from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, r
 from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
 from sb3_mqlc.common.threads import ENV_VARIABLE, set_threads
 from sb3_mqlc.envs import make_joint_vec_env, register_envs
-from sb3_mqlc.experiments.algos import ALGOS, algo_of_model, get_algo, load_hyperparams
+from sb3_mqlc.experiments.algos import ALGOS, algo_of_model, get_algo, hyperparams_for, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
 from sb3_mqlc.experiments.protocol import eval_seeds
 from sb3_mqlc.intent.cli import add_predictor_parser
@@ -46,7 +46,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise ValueError(f"{Path(args.out) / 'model.zip'} exists; pass --force to overwrite it, or another --out")
     config = spec.make_env_config(args.config)
     venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=args.seed, config=config)
-    hyperparams = load_hyperparams(args.hyperparams)
+    hyperparams = hyperparams_for(load_hyperparams(args.hyperparams), args.algo, args.hyperparams)
     model = spec.build(venv, args.seed, hyperparams)
     start = time.time()
     n_agents = venv.action_space.nvec.size

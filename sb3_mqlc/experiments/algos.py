@@ -291,6 +291,17 @@ def algo_of_model(path: str | Path, algo: str | None = None) -> str:
     return (same_features or fitting)[0]
 
 
+def hyperparams_for(data: dict[str, Any], algo: str, path: str | None = None) -> dict[str, Any]:
+    """The keyword arguments of ``algo`` in a ``--hyperparams`` mapping: its own entry where the
+    mapping is keyed by row names (what ``compare`` and ``tune``'s ``best_hyperparams.yml`` use),
+    else the mapping itself (a flat file of one algorithm's arguments, as ``train`` always took)."""
+    if data and all(key in ALGOS and isinstance(value, dict) for key, value in data.items()):
+        if algo not in data:
+            raise ValueError(f"{path or 'the hyperparameters'} holds settings for {sorted(data)}, not for {algo!r}")
+        return dict(data[algo])
+    return data
+
+
 def load_hyperparams(path: str | None) -> dict:
     """Keyword arguments for the algorithm from a YAML file (``{}`` without one)."""
     if path is None:

@@ -27,15 +27,16 @@ def best_hyperparams(study: optuna.Study) -> dict[str, Any]:
 
 
 def write_best_hyperparams(study: optuna.Study, path: str | os.PathLike, algo: str) -> Path:
-    """Write the best trial's keyword arguments as YAML for ``sb3-mqlc train --hyperparams``."""
+    """Write the best trial's keyword arguments as YAML, keyed by the row name ``algo``: the file
+    ``sb3-mqlc train --hyperparams`` and ``compare --hyperparams`` both take."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     best = study.best_trial
     header = (
         f"# best of Optuna study {study.study_name!r}: trial {best.number}, mean Reward {best.value:.3f}\n"
-        f"# sb3-mqlc train --algo {algo} --hyperparams {path.name} ...\n"
+        f"# sb3-mqlc train --algo {algo} --hyperparams {path.name} ...; compare --algos {algo} ... --hyperparams ...\n"
     )
-    path.write_text(header + yaml.safe_dump(best_hyperparams(study), sort_keys=True))
+    path.write_text(header + yaml.safe_dump({algo: best_hyperparams(study)}, sort_keys=True))
     return path
 
 
