@@ -174,6 +174,13 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
                 stacklevel=3,
             )
 
+    def _update_current_progress_remaining(self, num_timesteps: int, total_timesteps: int) -> None:
+        """SB3's progress, kept in [0, 1]: the last rollout may overshoot ``total_timesteps`` (``learn(30)``
+        with ``train_freq=4`` collects 32 steps, progress -0.067), and a schedule such as
+        ``lambda p: 1e-3 * p`` would then hand the optimiser a negative learning rate."""
+        super()._update_current_progress_remaining(num_timesteps, total_timesteps)
+        self._current_progress_remaining = min(max(self._current_progress_remaining, 0.0), 1.0)
+
     def _on_checkpoint_restored(self) -> None:
         """Called by :func:`~sb3_mqlc.common.checkpoint.restore_checkpoint` after the saved attributes
         are back: the policy explores at the saved rate from the first resumed step (SB3's

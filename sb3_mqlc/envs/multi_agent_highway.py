@@ -51,6 +51,9 @@ class MultiAgentHighwayEnv(HighwayEnv):
             raise TypeError(f"scenario must be a string (sparse, normal or dense), got {scenario!r}")
         if config is not None and not isinstance(config, dict):
             raise TypeError(f"config must be a dict of overrides or None, got {config!r} ({type(config).__name__})")
+        modes = ("human", "rgb_array")  # metadata["render_modes"]
+        if render_mode is not None and render_mode not in modes:
+            raise ValueError(f"render_mode must be None or one of {list(modes)}, got {render_mode!r}")
         merged = resolve_config(scenario, config)
         self.validate_config(merged)
         self.scenario = scenario

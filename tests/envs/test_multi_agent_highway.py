@@ -192,3 +192,10 @@ def test_render_rgb_array_headless():
     frame = env.render()
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     assert frame.std() > 0
+
+
+@pytest.mark.parametrize("mode", [3, "foo", ""])
+def test_an_unknown_render_mode_is_refused_naming_the_modes(mode):
+    # it used to fail later with an AttributeError or an empty AssertionError from highway-env
+    with pytest.raises(ValueError, match=r"render_mode must be None or one of \['human', 'rgb_array'\]"):
+        MultiAgentHighwayEnv("sparse", render_mode=mode)

@@ -205,3 +205,20 @@ def test_a_numpy_scalar_learning_rate_is_a_learning_rate(tiny_env, cls):
     model = cls("MlpPolicy", tiny_env, learning_rate=np.float32(1e-3), **small("MlpPolicy"))
     assert isinstance(model.learning_rate, float) and model.learning_rate == pytest.approx(1e-3)
     model.learn(8)
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_a_schedule_never_sees_negative_progress(tiny_env, cls):
+    # learn(30) with train_freq=4 collects 32 steps: SB3's progress reaches -0.067 and
+    # `lambda p: 1e-3 * p` handed the optimiser a negative learning rate
+    seen: list[float] = []
+
+    def schedule(progress: float) -> float:
+        seen.append(progress)
+        return 1e-3 * max(progress, 1e-6)
+
+    model = cls(
+        "MlpPolicy", tiny_env, learning_rate=schedule, **{**small("MlpPolicy"), "learning_starts": 0, "train_freq": 4}
+    )
+    model.learn(30)
+    assert model.num_timesteps == 32 and min(seen) >= 0.0
