@@ -153,12 +153,8 @@ def _all_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParse
 
 
 def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
-    found = []
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for sub in dict.fromkeys(action.choices.values()):
-                found += _leaf_parsers(sub) or [sub]
-    return found
+    """The parsers of :func:`_all_parsers` that have no subcommands of their own."""
+    return [p for p in _all_parsers(parser) if not any(isinstance(a, argparse._SubParsersAction) for a in p._actions)]
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -299,9 +299,10 @@ class JointOffPolicyAlgorithm(OffPolicyAlgorithm):
     ) -> SelfJointOffPolicyAlgorithm:
         """SB3's ``load``, plus a ``ValueError`` naming the file when it is not a model of this class
         (unreadable, or another algorithm's) and naming both agent counts when ``env`` has another N."""
-        check_saved_class(cls, path, device, custom_objects)
+        data = read_saved_data(path, device, custom_objects)  # once, for both checks
+        check_saved_class(cls, path, data)
         if env is not None:
-            check_agent_count(path, env, device, custom_objects)
+            check_agent_count(data, env)
         return super().load(
             path,
             env=env,
@@ -335,29 +336,36 @@ def _family(root: type[JointOffPolicyAlgorithm]) -> list[type[JointOffPolicyAlgo
     return [root, *(c for sub in subclasses for c in _family(sub))]
 
 
-def check_saved_class(
-    cls: type[JointOffPolicyAlgorithm],
+def read_saved_data(
     path: str | pathlib.Path | io.BufferedIOBase,
     device: th.device | str = "cpu",
     custom_objects: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``data`` of an SB3 model file (a stream is left where it was); ``ValueError`` naming the
+    file when SB3's reader cannot read it (a truncated zip, JSON or pickle errors)."""
+    if isinstance(path, io.BufferedIOBase):
+        start = path.tell()
+    try:
+        data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
+    except Exception as exc:  # noqa: BLE001 - whatever the zip reader raised: one clear error
+        raise ValueError(f"{path}: not a readable SB3 model file ({type(exc).__name__}: {exc})") from None
+    finally:
+        if isinstance(path, io.BufferedIOBase):
+            path.seek(start)
+    return data or {}
+
+
+def check_saved_class(
+    cls: type[JointOffPolicyAlgorithm], path: str | pathlib.Path | io.BufferedIOBase, data: dict[str, Any]
 ) -> None:
-    """``ValueError`` naming the file unless it is a readable model whose policy ``cls`` builds.
+    """``ValueError`` naming the file unless its ``data`` (:func:`read_saved_data`) holds a policy ``cls`` builds.
 
     A policy of one of ``cls``'s aliases passes, as does a user's subclass of one, unless it is
     another joint algorithm's alias (QMIX's policy subclasses VDN's: ``VDN.load`` of a QMIX file
     is refused rather than relabelled). Without this, ``MQLC.load`` of a VDN file failed with an
     ``AttributeError`` deep in ``_setup_model``, and a truncated zip with whatever the zip reader said.
     """
-    if isinstance(path, io.BufferedIOBase):
-        start = path.tell()
-    try:
-        data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
-    except Exception as exc:  # noqa: BLE001 - a truncated zip, JSON or pickle errors: one clear error
-        raise ValueError(f"{path}: not a readable SB3 model file ({type(exc).__name__}: {exc})") from None
-    finally:
-        if isinstance(path, io.BufferedIOBase):
-            path.seek(start)
-    policy_class = (data or {}).get("policy_class")
+    policy_class = data.get("policy_class")
     if not isinstance(policy_class, type):
         raise ValueError(f"{path}: holds no policy class; not a model saved by SB3 (expected a {cls.__name__})")
     own = set(cls.policy_aliases.values())
@@ -375,25 +383,14 @@ def check_saved_class(
     )
 
 
-def check_agent_count(
-    path: str | pathlib.Path | io.BufferedIOBase,
-    env: GymEnv,
-    device: th.device | str,
-    custom_objects: dict[str, Any] | None,
-) -> None:
-    """``ValueError`` naming both agent counts when the model saved at ``path`` controls another N than ``env``.
+def check_agent_count(data: dict[str, Any], env: GymEnv) -> None:
+    """``ValueError`` naming both agent counts when the saved model (its ``data``, :func:`read_saved_data`)
+    controls another N than ``env``.
 
-    :param path: the saved model (a stream is left where it was)
+    :param data: the saved model's data
     :param env: the env it is loaded with
-    :param device: where SB3 loads the data
-    :param custom_objects: SB3's replacements for unpicklable objects
     """
-    if isinstance(path, io.BufferedIOBase):
-        start = path.tell()
-    data, _, _ = load_from_zip_file(path, device=device, custom_objects=custom_objects)
-    if isinstance(path, io.BufferedIOBase):
-        path.seek(start)
-    saved_space = data.get("action_space") if data else None
+    saved_space = data.get("action_space")
     env_space = env.action_space if not isinstance(env, str) else None
     if isinstance(saved_space, spaces.MultiDiscrete) and isinstance(env_space, spaces.MultiDiscrete):
         saved_n, env_n = len(saved_space.nvec), len(env_space.nvec)

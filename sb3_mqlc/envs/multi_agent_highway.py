@@ -44,16 +44,16 @@ class MultiAgentHighwayEnv(HighwayEnv):
     :param render_mode: ``None`` or ``"rgb_array"`` (headless) or ``"human"``
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+    render_modes = ("human", "rgb_array")
+    metadata = {"render_modes": list(render_modes), "render_fps": 2}
 
     def __init__(self, scenario: str = "normal", config: dict | None = None, render_mode: str | None = None) -> None:
         if not isinstance(scenario, str):
             raise TypeError(f"scenario must be a string (sparse, normal or dense), got {scenario!r}")
         if config is not None and not isinstance(config, dict):
             raise TypeError(f"config must be a dict of overrides or None, got {config!r} ({type(config).__name__})")
-        modes = ("human", "rgb_array")  # metadata["render_modes"]
-        if render_mode is not None and render_mode not in modes:
-            raise ValueError(f"render_mode must be None or one of {list(modes)}, got {render_mode!r}")
+        if render_mode is not None and render_mode not in self.render_modes:
+            raise ValueError(f"render_mode must be None or one of {list(self.render_modes)}, got {render_mode!r}")
         merged = resolve_config(scenario, config)
         self.validate_config(merged)
         self.scenario = scenario

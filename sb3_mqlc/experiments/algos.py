@@ -261,30 +261,26 @@ def algo_of_model(path: str | Path, algo: str | None = None) -> str:
     :raises ValueError: the file is not an SB3 model of this package, or ``algo`` contradicts it
         (naming both)
     """
-    from stable_baselines3.common.save_util import load_from_zip_file
+    from sb3_mqlc.common.joint_off_policy import read_saved_data
 
-    try:
-        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
-    except Exception as exc:  # noqa: BLE001 - a truncated zip, a file of another kind: one clear error
-        raise ValueError(f"{path}: not a readable SB3 model file ({type(exc).__name__}: {exc})") from None
-    policy_class = (data or {}).get("policy_class")
+    data = read_saved_data(path)
+    policy_class = data.get("policy_class")
     if not isinstance(policy_class, type):
         raise ValueError(f"{path}: no policy class in its data; not an SB3 model saved by this package")
-    features = getattr((data or {}).get("observation_space"), "shape", (None,))[-1]
+    features = getattr(data.get("observation_space"), "shape", (None,))[-1]
 
     def loads(name: str) -> bool:
         spec = get_algo(name)
         return spec.trainable and policy_class in set(getattr(spec.model_class, "policy_aliases", {}).values())
 
+    fitting = [n for n in ALGOS if loads(n)]
     if algo is not None:
-        if not loads(algo):
-            fitting = [n for n in ALGOS if loads(n)]
+        if algo not in fitting:
             raise ValueError(
                 f"{path} holds a {policy_class.__name__} model ({', '.join(fitting) or 'no row of this package'}), not "
                 f"one --algo {algo!r} ({get_algo(algo).model_class.__name__}) loads; drop --algo or use one of those"
             )
         return algo
-    fitting = [n for n in ALGOS if loads(n)]
     if not fitting:
         raise ValueError(f"{path} holds a {policy_class.__name__} model, which no row of this package loads")
     same_features = [n for n in fitting if ("intention" in get_algo(n).env_config) == (features == 7)]
