@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The calibration measurement of docs/results.md: Random and the five constant policies on the same
+# The calibration measurement of docs/results/calibration.md: Random and the five constant policies on the same
 # 50 evaluation episodes (seeds 1 000 000-1 000 049) under each traffic preset. Nothing is trained.
 # Usage: bash scripts/calibration.sh [scenario ...]   (default: normal); writes runs/calibration/<scenario>-<preset>/
 set -euo pipefail

@@ -1,4 +1,4 @@
-"""Print the calibration table of docs/results.md from the folders scripts/calibration.sh wrote.
+"""Print the calibration table of docs/results/calibration.md from the folders scripts/calibration.sh wrote.
 
     python scripts/calibration_table.py runs/calibration [--paper-protocol]
 

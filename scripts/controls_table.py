@@ -7,7 +7,7 @@ Each argument is ``LABEL=FOLDER:ALGO`` (a folder that ``sb3-mqlc compare`` wrote
 of the runs to take from it). Per label: Length / Speed / Reward as the mean over the given
 training seeds of each seed's mean over its evaluation episodes ± the 95 % t half-width over
 seeds (``sb3_mqlc.experiments.stats.mean_ci``), the per-seed rewards and the crash rate over all
-episodes. docs/results.md ("why the learned rows drive fast") is made with it.
+episodes. docs/results/why-fast.md ("why the learned rows drive fast") is made with it.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ agents and episodes of each agent's return from the first state, G_0 = sum_t gam
 (``sb3_mqlc.experiments.discount``), ± the 95 % t half-width over episodes, and the policies' rank.
 gamma = 1 is the table's Reward divided by the number of agents. If the best policy at the
 learner's gamma (0.8 in the paper) is not the best at gamma = 1, a learner that maximises its own
-objective well loses on the table, which is the control of docs/results.md ("why driving fast").
+objective well loses on the table, which is the control of docs/results/why-fast.md ("why driving fast").
 """
 
 from __future__ import annotations

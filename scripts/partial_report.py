@@ -28,7 +28,9 @@ def _scores(evaluation: dict[str, Any]) -> str:
 
 
 def step_cell(step: int, joint_steps: int) -> str:
-    """A curve point's joint step as results.md writes it: ``10 000``, or ``100 000 (the final model)``."""
+    """A curve point's joint step as docs/results/rerun-grid4.md writes it: ``10 000``, or
+    ``100 000 (the final model)``.
+    """
     cell = f"{step:,}".replace(",", " ")
     return f"{cell} (the final model)" if step == joint_steps else cell
 

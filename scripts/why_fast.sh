@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The "why driving fast" controls of docs/results.md: DQN on normal / paper traffic at the grid's
+# The "why driving fast" controls of docs/results/why-fast.md: DQN on normal / paper traffic at the grid's
 # budget (100 000 joint steps, 50 evaluation episodes, the same seeds), with one thing changed each:
 # the discount (0.95, 0.99 instead of the paper's 0.8), the reward's speed term (high_speed_reward
 # 0 instead of 0.4), the blind spot (see_behind); then QCOMBO and VDN at gamma 0.95; beside them, on

@@ -2,7 +2,7 @@
 
 They need no training and set the bar a learned policy must clear: on this package's default
 traffic "all FASTER" and "all IDLE" score above every learned row at small budgets
-(docs/results.md). :class:`ConstantAgent` has the same small model interface as
+(docs/results/archive-table5.md). :class:`ConstantAgent` has the same small model interface as
 :class:`~sb3_mqlc.baselines.random_agent.RandomAgent`.
 """
 

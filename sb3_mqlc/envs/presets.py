@@ -23,7 +23,7 @@ presets that differ only in ``vehicles_count``:
 - ``"paper-literal"``: the fork read literally with ``vehicles_count`` = Table 4's count, which
   puts ``controlled * humans`` drivers on the road (16, 45, 150).
 
-docs/results.md ("Calibration") measures both against the paper's Random row. A preset is applied
+docs/results/calibration.md measures both against the paper's Random row. A preset is applied
 under the user's own ``config``: any key given there wins.
 """
 

@@ -2,8 +2,8 @@
 
 The rerun's grids are run as several ``--workers 1`` commands on one ``--out`` (each command's
 runs one after another in its own process) instead of the plan's one ``--workers 2`` command
-(each run in a spawned worker); docs/results.md says both give the same files. That holds only if
-a run depends on its seed alone, not on what the process ran before it.
+(each run in a spawned worker); docs/results/rerun-grid3.md says both give the same files. That holds
+only if a run depends on its seed alone, not on what the process ran before it.
 """
 
 from __future__ import annotations
