@@ -13,5 +13,5 @@ if [ -n "$TORCH_SPEC" ] && ! .venv/bin/python -c "import torch" >/dev/null 2>&1;
 fi
 .venv/bin/python -m pip install -q -e ".[dev]"
 # compile the Numba kernels of the default simulation once (~10-30 s), cached on disk for every later run
-.venv/bin/python -c "from sb3_mqlc.envs.compiled_sim import warm_up; warm_up()"
+.venv/bin/python -c "from sb3_mqlc.envs.batched import warm_up; warm_up()"
 .venv/bin/python -c "import sb3_mqlc, torch, stable_baselines3, highway_env; print('sb3_mqlc', sb3_mqlc.__version__, '| torch', torch.__version__, '| SB3', stable_baselines3.__version__, '| highway-env', highway_env.__version__)"

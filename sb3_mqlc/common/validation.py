@@ -7,8 +7,7 @@ naming the field, the value and what is allowed. Written here rather than taken 
 (pydantic, attrs validators) because the rules are few, the messages must name the paper's
 fields, and the package has no such dependency.
 
-:func:`check_arbitration_settings` and :func:`check_mqlc_kwargs` hold the rules of MQLC's
-settings, so that the algorithm, its policy and the command line apply the same ones.
+MQLC's own settings are checked beside MQLC (:mod:`sb3_mqlc.mqlc.validation`) with these checkers.
 """
 
 from __future__ import annotations
@@ -203,27 +202,6 @@ def check_gradient_steps(name: str, value: Any) -> int:
 # --- the algorithms' settings ---------------------------------------------------------------------
 
 
-def check_arbitration_settings(
-    arbitration: Any, top_n: Any, urgency_threshold: Any, modes: Sequence[str], n_actions: int | None = None
-) -> tuple[str, int, float]:
-    """MQLC's execution settings (Algorithm 1, Eq. 13), for the algorithm and the policy alike.
-
-    :param arbitration: one of ``modes``
-    :param top_n: proposals of a low-priority agent, an integer in ``[1, n_actions]``
-    :param urgency_threshold: epsilon of Eq. 13, a finite number >= 0 (urgency is never negative,
-        so a negative threshold makes every agent high priority)
-    :param modes: the allowed arbitration modes
-    :param n_actions: actions per agent (``None``: not known yet)
-    :return: ``(arbitration, top_n, urgency_threshold)``
-    """
-    check_choice("arbitration", arbitration, modes)
-    return (
-        str(arbitration),
-        check_int("top_n", top_n, 1, n_actions),
-        check_float("urgency_threshold", urgency_threshold, 0.0),
-    )
-
-
 def check_off_policy_kwargs(kwargs: dict[str, Any]) -> None:
     """The SB3 off-policy settings present in ``kwargs`` (MQLC's and the DQN baselines'): learning
     rate, buffer and batch sizes, tau, gamma, train_freq, gradient_steps, target updates, epsilon
@@ -251,29 +229,6 @@ def check_off_policy_kwargs(kwargs: dict[str, Any]) -> None:
     for name, rule in rules.items():
         if name in kwargs:
             rule(name, kwargs[name])
-
-
-def check_mqlc_kwargs(kwargs: dict[str, Any]) -> None:
-    """MQLC's (and QCOMBO's) own settings present in ``kwargs``, after :func:`check_off_policy_kwargs`:
-    ``global_learning_rate``, the Boltzmann temperatures, ``reg_coef`` (lambda),
-    ``speed_variance_weight`` (alpha), ``max_joint_actions``. ``agent_weights`` needs N and the
-    arbitration settings the action space: they are checked once the env is known.
-    """
-    check_off_policy_kwargs(kwargs)
-    rules: dict[str, Callable[[str, Any], Any]] = {
-        "global_learning_rate": check_schedule,
-        "boltzmann_initial_temperature": lambda n, v: check_float(n, v, 0.0, min_open=True),
-        "boltzmann_final_temperature": lambda n, v: check_float(n, v, 0.0, min_open=True),
-        "reg_coef": lambda n, v: check_float(n, v, 0.0),
-        "speed_variance_weight": lambda n, v: check_float(n, v, 0.0),
-        "max_joint_actions": lambda n, v: check_int(n, v, 1),
-    }
-    for name, rule in rules.items():
-        if name not in kwargs or (name == "speed_variance_weight" and kwargs[name] is None):
-            continue  # speed_variance_weight=None: taken from urgency_kwargs
-        rule(name, kwargs[name])
-    if kwargs.get("urgency_kwargs") is not None and not isinstance(kwargs["urgency_kwargs"], dict):
-        raise TypeError(f"urgency_kwargs must be a dict of UrgencyConfig fields, got {kwargs['urgency_kwargs']!r}")
 
 
 # --- SB3 wrappers that change what a feature-reading policy sees ----------------------------------

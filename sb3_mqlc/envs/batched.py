@@ -250,3 +250,16 @@ class BatchedHighwayVecEnv(VecEnv):
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         """``True`` for SB3's ``Monitor`` (this VecEnv records its ``info["episode"]``), else ``False``."""
         return [wrapper_class is Monitor for _ in self._indices(indices)]
+
+
+def warm_up() -> bool:
+    """Compile (or load from Numba's on-disk cache) every kernel once; ``False`` where the core is unavailable.
+
+    ``scripts/setup.sh`` calls it so that the first env of a fresh install does not pay the compile.
+    """
+    if not cs.compiled_available()[0]:
+        return False
+    venv = BatchedHighwayVecEnv("sparse", 1, config={"duration": 2}, seed=0)
+    venv.reset()
+    venv.step(np.ones((1, venv.n_agents), dtype=np.int64))
+    return True

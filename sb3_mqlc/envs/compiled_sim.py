@@ -1199,21 +1199,6 @@ def sync_vehicles(vehicles: list[Any], F: np.ndarray, I: np.ndarray, lane_list: 
             v.timer = f[TIMER]
 
 
-def warm_up() -> bool:
-    """Compile (or load from Numba's on-disk cache) every kernel once; ``False`` where the core is unavailable.
-
-    ``scripts/setup.sh`` calls it so that the first env of a fresh install does not pay the compile.
-    """
-    if not compiled_available()[0]:
-        return False
-    from sb3_mqlc.envs.batched import BatchedHighwayVecEnv
-
-    venv = BatchedHighwayVecEnv("sparse", 1, config={"duration": 2}, seed=0)
-    venv.reset()
-    venv.step(np.ones((1, venv.n_agents), dtype=np.int64))
-    return True
-
-
 def warn_fallback(reason: str) -> None:
     """Say once per reason that ``simulation="compiled"`` runs the fast path instead."""
     if reason not in _WARNED:

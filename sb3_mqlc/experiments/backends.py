@@ -1,6 +1,7 @@
 """Where the runs of an experiment execute: local processes (the default) or SLURM jobs (submitit).
 
-A backend gets the unfinished runs and yields ``(spec, result, error)`` for each as it ends; the
+A backend gets the job function (the runner's ``run_one``; backends know nothing of what a run
+is) and the unfinished runs, and yields ``(spec, result, error)`` for each as it ends; the
 runner (:class:`~sb3_mqlc.experiments.runner.Experiment`) records results and failures and writes
 the outputs. Every run writes its own ``OUT/runs/<row>/seed<k>/result.json``, whichever backend
 ran it, so the ``--out`` layout is the same and finished runs are skipped on the next call: a
@@ -21,7 +22,7 @@ import contextlib
 import os
 import time
 import traceback
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,22 +30,31 @@ from typing import Any
 Outcome = tuple[Any, "dict[str, Any] | None", "str | None"]
 """``(spec, result or None, error traceback or None)`` of one run."""
 
+Job = Callable[..., "dict[str, Any]"]
+"""What a backend runs on each spec: ``job(spec, out, position=, checkpoint_every=, keep_best=) -> result``."""
+
 BACKENDS = ("local", "slurm")
 
 
 def run_job(
-    spec: Any, out: str, position: int | None = None, checkpoint_every: int | None = None, keep_best: bool = False
+    job: Job,
+    spec: Any,
+    out: str,
+    position: int | None = None,
+    checkpoint_every: int | None = None,
+    keep_best: bool = False,
 ) -> Outcome:
-    """Run one spec and catch its error: what a worker process or a SLURM job executes.
+    """Run ``job`` on one spec and catch its error: what a worker process or a SLURM job executes.
 
+    :param job: ``job(spec, out, position=..., checkpoint_every=..., keep_best=...)`` returning the
+        run's result (the runner's :func:`~sb3_mqlc.experiments.runner.run_one`); a module-level
+        function, so that it pickles by reference into spawned workers and SLURM jobs
     :param checkpoint_every: joint env steps between the run's checkpoints (``None``: none); a
-        resubmitted run resumes from its latest one (:func:`~sb3_mqlc.experiments.runner.run_one`)
-    :param keep_best: also evaluate the run's best curve point (:func:`~sb3_mqlc.experiments.runner.run_one`)
+        resubmitted run resumes from its latest one
+    :param keep_best: also evaluate the run's best curve point
     """
-    from sb3_mqlc.experiments.runner import run_one
-
     try:
-        result = run_one(spec, out, position=position, checkpoint_every=checkpoint_every, keep_best=keep_best)
+        result = job(spec, out, position=position, checkpoint_every=checkpoint_every, keep_best=keep_best)
         return spec, result, None
     except Exception:  # noqa: BLE001 - one failed run must not stop the others
         return spec, None, traceback.format_exc()
@@ -139,12 +149,17 @@ class LocalBackend:
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
 
     def run(
-        self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None, keep_best: bool = False
+        self,
+        job: Job,
+        specs: Sequence[Any],
+        out: Path,
+        checkpoint_every: int | None = None,
+        keep_best: bool = False,
     ) -> Iterator[Outcome]:
-        """Yield the outcome of every spec as it finishes."""
+        """Yield the outcome of ``job`` on every spec as it finishes (see :func:`run_job`)."""
         if self.workers == 1:
             for spec in specs:
-                yield run_job(spec, str(out), None, checkpoint_every, keep_best)
+                yield run_job(job, spec, str(out), None, checkpoint_every, keep_best)
             return
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -157,7 +172,7 @@ class LocalBackend:
             _workers_end_with_this_process(),
         ):
             futures = [
-                pool.submit(run_job_in_worker, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
+                pool.submit(run_job_in_worker, job, spec, str(out), 1 + i % self.workers, checkpoint_every, keep_best)
                 for i, spec in enumerate(specs)
             ]
             for future in as_completed(futures):
@@ -217,9 +232,14 @@ class SlurmBackend:
         return executor
 
     def run(
-        self, specs: Sequence[Any], out: Path, checkpoint_every: int | None = None, keep_best: bool = False
+        self,
+        job: Job,
+        specs: Sequence[Any],
+        out: Path,
+        checkpoint_every: int | None = None,
+        keep_best: bool = False,
     ) -> Iterator[Outcome]:
-        """Submit every spec as one job of an array; yield each outcome as its job ends."""
+        """Submit ``job`` on every spec as one job of an array; yield each outcome as its job ends."""
         import time
 
         if not specs:
@@ -227,23 +247,23 @@ class SlurmBackend:
         out_arg = str(Path(out).resolve())
         n = len(specs)
         jobs = self.executor(out).map_array(
-            run_job, list(specs), [out_arg] * n, [None] * n, [checkpoint_every] * n, [keep_best] * n
+            run_job, [job] * n, list(specs), [out_arg] * n, [None] * n, [checkpoint_every] * n, [keep_best] * n
         )
-        self.submitted += [job.job_id for job in jobs]
+        self.submitted += [submitted.job_id for submitted in jobs]
         print(f"submitted {len(jobs)} SLURM job(s) {jobs[0].job_id.split('_')[0]}: logs under {Path(out) / 'slurm'}")
         waiting = dict(zip(jobs, specs))
         missing: dict[Any, int] = {}
         while waiting:
             queued = _queued_job_ids()
-            for job in list(waiting):
-                if job.done():
-                    yield self._outcome(job, waiting.pop(job))
-                elif queued is not None and job.job_id not in queued:
+            for slurm_job in list(waiting):
+                if slurm_job.done():
+                    yield self._outcome(slurm_job, waiting.pop(slurm_job))
+                elif queued is not None and slurm_job.job_id not in queued:
                     # gone from the queue without a result file: ended by SLURM or dead before Python
                     # ran (submitit reads states from sacct, which clusters without accounting lack)
-                    missing[job] = missing.get(job, 0) + 1
-                    if missing[job] >= GONE_POLLS:
-                        yield self._outcome(job, waiting.pop(job), _scheduler_state(job.job_id))
+                    missing[slurm_job] = missing.get(slurm_job, 0) + 1
+                    if missing[slurm_job] >= GONE_POLLS:
+                        yield self._outcome(slurm_job, waiting.pop(slurm_job), _scheduler_state(slurm_job.job_id))
             if waiting:
                 time.sleep(self.poll_s)
 

@@ -480,7 +480,10 @@ class Experiment:
         )
         if self.keep_best:
             self._check_keep_best()
-        for outcome in backend.run(todo, self.out, checkpoint_every=self.checkpoint_every, keep_best=self.keep_best):
+        outcomes = backend.run(
+            run_one, todo, self.out, checkpoint_every=self.checkpoint_every, keep_best=self.keep_best
+        )
+        for outcome in outcomes:
             self._collect(*outcome)
             overall.update()
         overall.close()

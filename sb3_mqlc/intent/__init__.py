@@ -1,10 +1,10 @@
 """Intention prediction (the paper's Omega_I): trajectory histories, predictors, data, training.
 
-Imports flow ``common <- intent <- envs``: nothing here imports :mod:`sb3_mqlc.envs` at module
-level (data collection imports it inside its functions). See ``docs/intention.md``.
+Imports flow ``common <- intent <- envs``: nothing here imports :mod:`sb3_mqlc.envs` (recording
+trajectories from the env is :func:`sb3_mqlc.envs.trajectories.collect`). See ``docs/intention.md``.
 """
 
-from sb3_mqlc.intent.data import TrajectoryDataset, collect
+from sb3_mqlc.intent.data import TrajectoryDataset
 from sb3_mqlc.intent.evaluation import displacement_errors
 from sb3_mqlc.intent.features import IntentionFeatures
 from sb3_mqlc.intent.history import AgentHistories, AgentHistory
@@ -41,7 +41,6 @@ __all__ = [
     "TrainConfig",
     "TrajectoryDataset",
     "TrajectoryPredictor",
-    "collect",
     "displacement_errors",
     "load_predictor",
     "make_predictor",

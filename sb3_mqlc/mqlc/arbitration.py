@@ -13,6 +13,7 @@ import numpy as np
 import torch as th
 from torch import nn
 
+from sb3_mqlc.common.individual_q import agent_action_scores, gumbel_noise
 from sb3_mqlc.common.joint_actions import joint_action_table
 
 ARBITRATION_MODES = ("priority", "individual", "global")
@@ -87,7 +88,7 @@ def arbitrate(
     batch, n_agents, n_actions = individual_q.shape
     device = individual_q.device
     high = urgency_values > urgency_threshold
-    scores, explore, boltzmann = _agent_scores(individual_q, exploration_rate, temperature)
+    scores, explore, boltzmann = agent_action_scores(individual_q, exploration_rate, temperature)
 
     if arbitration == "individual":
         actions = scores.argmax(dim=-1)
@@ -104,28 +105,9 @@ def arbitrate(
         raise ValueError(f"arbitration={arbitration!r} needs the global Q values")
     if arbitration == "global" and boltzmann:
         assert temperature is not None
-        q_joint = q_joint / temperature + _gumbel(q_joint.shape, device)
+        q_joint = q_joint / temperature + gumbel_noise(q_joint.shape, device)
     best = q_joint.masked_fill(~allowed, -th.inf).argmax(dim=-1)
     return ArbitrationResult(joint_table[best], high, candidates)
-
-
-def _agent_scores(
-    individual_q: th.Tensor, exploration_rate: float, temperature: float | None
-) -> tuple[th.Tensor, th.Tensor, bool]:
-    """Each agent's action scores (greedy, Boltzmann-Gumbel or epsilon-random) and who explores."""
-    batch, n_agents, _ = individual_q.shape
-    device = individual_q.device
-    boltzmann = temperature is not None and temperature > 0
-    explore = th.zeros(batch, n_agents, dtype=th.bool, device=device)
-    if boltzmann:
-        assert temperature is not None
-        scores = individual_q / temperature + _gumbel(individual_q.shape, device)
-    else:
-        scores = individual_q
-        if exploration_rate > 0:
-            explore = th.rand(batch, n_agents, device=device) < exploration_rate
-            scores = th.where(explore.unsqueeze(-1), th.rand(scores.shape, device=device), scores)
-    return scores, explore, boltzmann
 
 
 def _proposals(
@@ -213,7 +195,7 @@ def arbitrate_candidates(
         raise ValueError(f"max_candidates must be >= 1, got {max_candidates!r}")
     batch, n_agents, n_actions = individual_q.shape
     high = urgency_values > urgency_threshold
-    scores, explore, boltzmann = _agent_scores(individual_q, exploration_rate, temperature)
+    scores, explore, boltzmann = agent_action_scores(individual_q, exploration_rate, temperature)
     if arbitration == "individual":
         actions = scores.argmax(dim=-1)
         return ArbitrationResult(actions, high, nn.functional.one_hot(actions, n_actions).bool())
@@ -225,7 +207,7 @@ def arbitrate_candidates(
     q_joint = score_joint_actions(env_index, joint_actions)
     if arbitration == "global" and boltzmann:
         assert temperature is not None
-        q_joint = q_joint / temperature + _gumbel(q_joint.shape, q_joint.device)
+        q_joint = q_joint / temperature + gumbel_noise(q_joint.shape, q_joint.device)
     actions = th.empty(batch, n_agents, dtype=th.long, device=individual_q.device)
     for b in range(batch):
         rows = (env_index == b).nonzero(as_tuple=True)[0]
@@ -247,8 +229,3 @@ def candidate_product(candidates: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         products.append(combos.reshape(-1, len(lists)))
         index.append(th.full((products[-1].shape[0],), b, dtype=th.long, device=candidates.device))
     return th.cat(index), th.cat(products)
-
-
-def _gumbel(shape: th.Size, device: th.device) -> th.Tensor:
-    uniform = th.rand(shape, device=device).clamp(1e-10, 1.0 - 1e-7)
-    return -th.log(-th.log(uniform))

@@ -24,13 +24,7 @@ from sb3_mqlc.common.joint_actions import MAX_JOINT_ACTIONS
 from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm, base_settings
 from sb3_mqlc.common.spaces import check_joint_spaces
 from sb3_mqlc.common.urgency import urgency
-from sb3_mqlc.common.validation import (
-    check_arbitration_settings,
-    check_choice,
-    check_feature_wrappers,
-    check_floats,
-    check_mqlc_kwargs,
-)
+from sb3_mqlc.common.validation import check_choice, check_feature_wrappers, check_floats
 from sb3_mqlc.mqlc.arbitration import ARBITRATION_MODES
 from sb3_mqlc.mqlc.policies import (
     JointActionQNetwork,
@@ -39,6 +33,7 @@ from sb3_mqlc.mqlc.policies import (
     MQLCQNetwork,
     MultiAgentHighwayPolicy,
 )
+from sb3_mqlc.mqlc.validation import check_arbitration_settings, check_mqlc_kwargs
 
 EXPLORATION_RULES = ("epsilon", "boltzmann")
 
@@ -224,7 +219,7 @@ class MQLC(JointOffPolicyAlgorithm):
         _init_setup_model: bool = True,
     ) -> None:
         settings = {k: v for k, v in locals().items() if k not in ("self", "policy", "env", "__class__")}
-        check_mqlc_kwargs(settings)  # TypeError / ValueError naming the field (sb3_mqlc.common.validation)
+        check_mqlc_kwargs(settings)  # TypeError / ValueError naming the field (sb3_mqlc.mqlc.validation)
         check_choice("exploration", exploration, EXPLORATION_RULES)
         check_choice("update_schedule", update_schedule, UPDATE_SCHEDULES)
         check_arbitration_settings(arbitration, top_n, urgency_threshold, ARBITRATION_MODES)

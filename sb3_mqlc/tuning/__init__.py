@@ -6,7 +6,7 @@
 - :mod:`~sb3_mqlc.tuning.objective`: ``TuneObjective`` (one trial);
 - :mod:`~sb3_mqlc.tuning.reports`: best hyperparameters, trials CSV, plots, report;
 - :mod:`~sb3_mqlc.tuning.study`: the workers (``optimize``), and every name above;
-- :mod:`~sb3_mqlc.tuning.cli`: ``sb3-mqlc tune``;
+- ``sb3-mqlc tune`` is parsed in :mod:`sb3_mqlc.cli.tuning`;
 - :mod:`~sb3_mqlc.tuning.zoo`: plugging MQLC into rl-zoo3.
 """
 

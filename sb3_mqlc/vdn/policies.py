@@ -1,12 +1,13 @@
 """VDN policies: MQLC's individual Q network (shared by all agents) and a mixer of the agents' Q values.
 
-- Individual Q_theta(o_i, .) -> 5 values: :class:`~sb3_mqlc.mqlc.policies.MQLCQNetwork` built by
-  MQLC's :class:`~sb3_mqlc.mqlc.policies.IndividualQPolicy`, with the same extractors as MQLC
+- Individual Q_theta(o_i, .) -> 5 values: :class:`~sb3_mqlc.common.individual_q.MQLCQNetwork` built by
+  :class:`~sb3_mqlc.common.individual_q.IndividualQPolicy` (MQLC's too), with the same extractors as MQLC
   (``"MultiAgentHighway"``: h_sur + h_env + h_ori; ``"MlpPolicy"``: h_ori).
 - Mixer ``Q_tot(s, a) = mix(Q_theta(o_1, a_1), ..., Q_theta(o_N, a_N); s)``: for VDN the sum
   (:class:`VDNMixer`, Sunehag et al. 2018); QMIX's monotonic mixer lives in ``sb3_mqlc.qmix``.
 - Acting is decentralised: each agent takes the argmax of its own Q_theta (epsilon-greedy during
-  collection, through :func:`~sb3_mqlc.mqlc.arbitration.arbitrate` in ``"individual"`` mode).
+  collection, :func:`~sb3_mqlc.common.individual_q.agent_action_scores`, the same per-agent step
+  as MQLC's ``"individual"`` arbitration).
 """
 
 from __future__ import annotations
@@ -20,9 +21,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
+from sb3_mqlc.common.individual_q import IndividualQPolicy, agent_action_scores
 from sb3_mqlc.common.torch_layers import HOriExtractor, MQLCExtractor
-from sb3_mqlc.mqlc.arbitration import arbitrate
-from sb3_mqlc.mqlc.policies import IndividualQPolicy
 
 
 class VDNMixer(nn.Module):
@@ -113,11 +113,9 @@ class VDNPolicy(IndividualQPolicy):
     def _predict(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         assert isinstance(obs, th.Tensor)
         q_values = self.individual_q_values(obs.float())
-        no_urgency = th.zeros(q_values.shape[:2], device=q_values.device)
         exploration_rate = 0.0 if deterministic else self.exploration_rate
-        return arbitrate(
-            q_values, no_urgency, None, arbitration="individual", exploration_rate=exploration_rate
-        ).actions
+        scores, _, _ = agent_action_scores(q_values, exploration_rate, None)  # epsilon-greedy per agent
+        return scores.argmax(dim=-1)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()

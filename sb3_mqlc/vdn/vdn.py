@@ -18,9 +18,9 @@ from torch import nn
 from torch.nn import functional as F
 
 from sb3_mqlc.common.buffers import JointReplayBufferSamples
+from sb3_mqlc.common.individual_q import MQLCQNetwork
 from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm, base_settings
 from sb3_mqlc.common.spaces import check_joint_spaces
-from sb3_mqlc.mqlc.policies import MQLCQNetwork
 from sb3_mqlc.vdn.policies import MlpPolicy, MultiAgentHighwayPolicy, VDNPolicy
 
 

@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sb3_mqlc.common.validation import (
-    check_arbitration_settings,
     check_bool,
     check_choice,
     check_float,
@@ -21,6 +20,7 @@ from sb3_mqlc.common.validation import (
     check_seed,
     check_train_freq,
 )
+from sb3_mqlc.mqlc.validation import check_arbitration_settings
 
 
 def test_int_refuses_bools_floats_and_strings_and_names_the_field():

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from sb3_mqlc.intent.cli import main
+from sb3_mqlc.cli import main
 from sb3_mqlc.intent.data import TrajectoryDataset
 from sb3_mqlc.intent.weights import load_predictor
 from tests.helpers import TINY_JSON
@@ -14,90 +14,78 @@ from tests.helpers import TINY_JSON
 
 def test_collect_train_evaluate(tmp_path, capsys):
     train, test = tmp_path / "train.npz", tmp_path / "test.npz"
-    assert (
-        main(
-            [
-                "predictor",
-                "collect",
-                "--scenario",
-                "sparse",
-                "--episodes",
-                "3",
-                "--seed",
-                "0",
-                "--config",
-                TINY_JSON,
-                "--out",
-                str(train),
-                "--no-progress",
-            ]
-        )
-        == 0
+    main(
+        [
+            "predictor",
+            "collect",
+            "--scenario",
+            "sparse",
+            "--episodes",
+            "3",
+            "--seed",
+            "0",
+            "--config",
+            TINY_JSON,
+            "--out",
+            str(train),
+            "--no-progress",
+        ]
     )
-    assert (
-        main(
-            [
-                "predictor",
-                "collect",
-                "--scenario",
-                "sparse",
-                "--episodes",
-                "1",
-                "--seed",
-                "100",
-                "--config",
-                TINY_JSON,
-                "--out",
-                str(test),
-                "--no-progress",
-            ]
-        )
-        == 0
+    main(
+        [
+            "predictor",
+            "collect",
+            "--scenario",
+            "sparse",
+            "--episodes",
+            "1",
+            "--seed",
+            "100",
+            "--config",
+            TINY_JSON,
+            "--out",
+            str(test),
+            "--no-progress",
+        ]
     )
     data = TrajectoryDataset.load(train)
     assert data.meta["seeds"] == [0, 2] and data.meta["config"]["vehicles_count"] == 3
     weights = tmp_path / "w.pt"
-    assert (
-        main(
-            [
-                "predictor",
-                "train",
-                "--kind",
-                "gcn_gru",
-                "--data",
-                str(train),
-                "--out",
-                str(weights),
-                "--epochs",
-                "2",
-                "--hidden",
-                "8",
-                "--val-fraction",
-                "0.34",
-                "--no-progress",
-            ]
-        )
-        == 0
+    main(
+        [
+            "predictor",
+            "train",
+            "--kind",
+            "gcn_gru",
+            "--data",
+            str(train),
+            "--out",
+            str(weights),
+            "--epochs",
+            "2",
+            "--hidden",
+            "8",
+            "--val-fraction",
+            "0.34",
+            "--no-progress",
+        ]
     )
     predictor = load_predictor(weights)
     assert predictor.hidden == 8 and predictor.meta["train"]["epochs_run"] <= 2
     table, metrics = tmp_path / "t.md", tmp_path / "m.json"
-    assert (
-        main(
-            [
-                "predictor",
-                "evaluate",
-                "--data",
-                str(test),
-                "--weights",
-                f"gcn_gru={weights}",
-                "--markdown",
-                str(table),
-                "--json",
-                str(metrics),
-            ]
-        )
-        == 0
+    main(
+        [
+            "predictor",
+            "evaluate",
+            "--data",
+            str(test),
+            "--weights",
+            f"gcn_gru={weights}",
+            "--markdown",
+            str(table),
+            "--json",
+            str(metrics),
+        ]
     )
     out = capsys.readouterr().out
     assert "| sparse | gcn_gru |" in out and "constant_velocity" in out and "polynomial" in out

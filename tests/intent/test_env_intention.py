@@ -9,7 +9,8 @@ import pytest
 from sb3_mqlc.common.obs_layout import X_RANGE, denormalize, y_range
 from sb3_mqlc.envs import MultiAgentHighwayEnv
 from sb3_mqlc.envs.intention_observation import vehicle_key
-from sb3_mqlc.intent.data import TrajectoryDataset, collect
+from sb3_mqlc.envs.trajectories import collect
+from sb3_mqlc.intent.data import TrajectoryDataset
 from sb3_mqlc.intent.predictors import ConstantVelocityPredictor
 
 # 2 AVs + 2 humans, V = 5: some rows are always absent

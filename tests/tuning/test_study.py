@@ -64,7 +64,7 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
     # the best parameters round-trip into `sb3-mqlc train --hyperparams`
     best = yaml.safe_load((out / "best_hyperparams.yml").read_text())["dqn"]  # keyed by the row: compare takes it too
     assert best == study.best_trial.user_attrs["hyperparams"] and best["learning_starts"] == 8
-    from sb3_mqlc.experiments.commands import _hyperparams_file
+    from sb3_mqlc.cli.experiments import _hyperparams_file
 
     assert _hyperparams_file(str(out / "best_hyperparams.yml")) == {"dqn": best}  # compare --hyperparams reads it
     main(

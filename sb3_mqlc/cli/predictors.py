@@ -1,7 +1,7 @@
 """``sb3-mqlc predictor collect | train | evaluate``.
 
-Wire into the main CLI with ``add_predictor_parser(subparsers)``; the parsed namespace carries its
-handler in ``args.func`` (also callable directly as :func:`run_predictor_command`).
+:func:`add_predictor_parser` adds the subparsers to ``sb3-mqlc``; the parsed namespace carries its
+handler in ``args.func`` (:func:`run_predictor_command`).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sb3_mqlc.cli_options import (
+from sb3_mqlc.cli.options import (
     add_common_options,
     existing_file,
     fraction,
@@ -106,7 +106,7 @@ def add_predictor_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run_predictor_command(args: argparse.Namespace) -> int:
     """Handler of ``sb3-mqlc predictor ...``; returns the exit status."""
     if args.predictor_command == "collect":
-        from sb3_mqlc.intent.data import collect
+        from sb3_mqlc.envs.trajectories import collect
 
         data = collect(
             args.scenario,
@@ -164,15 +164,3 @@ def run_predictor_command(args: argparse.Namespace) -> int:
             Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
         return 0
     raise SystemExit(f"unknown predictor command {args.predictor_command!r}")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m sb3_mqlc.intent.cli predictor ...``)."""
-    parser = argparse.ArgumentParser(prog="sb3-mqlc")
-    add_predictor_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

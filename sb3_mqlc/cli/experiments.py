@@ -6,13 +6,12 @@
     sb3-mqlc sweep --param urgency_threshold --values 0.5 1 1.5 --out runs/epsilon           # Table 7
     sb3-mqlc predictors --predictors gcn_gru lstm --out runs/predictors                      # Table 9
     sb3-mqlc urgency --scenario normal --timesteps 1000 --out docs/figures/urgency.png       # Figure 7
-    sb3-mqlc record --algo mqlc --model runs/normal/runs/mqlc/seed0/model.zip --out ep.gif   # Figure 9
     sb3-mqlc table runs/sparse runs/normal runs/dense                                         # Table 5
 
 Budgets (``--timesteps``) are joint env steps for every algorithm; the shared options are those of
-:mod:`sb3_mqlc.cli_options`. This module only parses: the work is done by
+:mod:`sb3_mqlc.cli.options`. This module only parses: the work is done by
 :mod:`~sb3_mqlc.experiments.runner`, :mod:`~sb3_mqlc.experiments.urgency`,
-:mod:`~sb3_mqlc.experiments.record` and :mod:`~sb3_mqlc.experiments.plots`. Each subparser is
+:mod:`~sb3_mqlc.experiments.paper_protocol` and :mod:`~sb3_mqlc.experiments.plots`. Each subparser is
 added by its ``add_*_parser(subparsers)`` function; :func:`add_experiment_parsers` adds them all.
 """
 
@@ -26,15 +25,12 @@ from typing import Any
 
 import yaml
 
-from sb3_mqlc.cli_options import (
+from sb3_mqlc.cli.options import (
     add_checkpoint_option,
     add_common_options,
     add_option,
     existing_experiment,
-    finite_float,
-    model_file,
     non_negative_int,
-    positive_float,
     positive_int,
 )
 from sb3_mqlc.envs.presets import PRESETS
@@ -315,66 +311,6 @@ def add_urgency_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-# ---- record (Figure 9) ----------------------------------------------------------------------
-def cmd_record(args: argparse.Namespace) -> None:
-    import gymnasium as gym
-
-    from sb3_mqlc.baselines.random_agent import RandomAgent
-    from sb3_mqlc.envs import register_envs
-    from sb3_mqlc.experiments.algos import algo_of_model, get_algo
-    from sb3_mqlc.experiments.record import check_output, record_episode, save_gif, save_strip
-
-    check_output(args.out)  # before the episode is played
-    register_envs()
-    if args.model is None and args.algo not in (None, "random"):
-        raise ValueError(f"--model is required to record {args.algo!r}")
-    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
-    spec = get_algo(algo)
-    config = spec.make_env_config(args.config)
-    threshold, urgency_config = args.threshold, None
-    if algo == "random":
-        env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
-        policy = RandomAgent.from_env(env, seed=args.seed)
-        env.close()
-    else:
-        from sb3_mqlc.envs import make_joint_vec_env
-
-        venv = make_joint_vec_env(args.scenario, n_envs=1, seed=0, config=config)
-        policy = spec.model_class.load(args.model, env=venv, device="cpu")
-        if hasattr(policy, "urgency_threshold"):
-            threshold = policy.urgency_threshold if threshold is None else threshold
-            urgency_config = getattr(policy.policy, "urgency_config", None)
-    threshold = 1.0 if threshold is None else threshold
-    frames, info = record_episode(policy, args.scenario, args.seed, config, threshold, urgency_config)
-    out = save_gif(frames, args.out, fps=args.fps)
-    strip = save_strip(frames, Path(args.out).with_suffix(".png"), end=args.strip_end)
-    print(f"episode of {info['length']} steps (crashed: {info['crashed']}) -> {out} and {strip}")
-
-
-def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("record", help="render an episode with agent ids and priorities (Figure 9)")
-    p.add_argument(
-        "--algo",
-        default=None,
-        choices=sorted(ALGOS),
-        help="the row the model belongs to (default: read from the model file; random without --model)",
-    )
-    add_option(p, "--model", type=model_file, help="saved model.zip (not needed for --algo random)")
-    add_common_options(
-        p,
-        seed=EVAL_SEED_OFFSET,
-        seed_type=non_negative_int,
-        seed_help="episode seed (default: the first evaluation seed)",
-        out="episode.gif",
-        out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg), with a 3-frame .png strip beside it",
-    )
-    p.add_argument("--threshold", type=finite_float, help="urgency threshold (default: the model's, else 1)")
-    p.add_argument("--fps", type=positive_float, default=2.0, help="frames per second of the GIF")
-    p.add_argument("--strip-end", type=non_negative_int, help="last frame of the 3-frame PNG strip (default: the last)")
-    p.set_defaults(func=cmd_record)
-    return p
-
-
 # ---- table (Table 5 across scenarios) -------------------------------------------------------
 def cmd_table(args: argparse.Namespace) -> None:
     from sb3_mqlc.experiments.runner import combined_table
@@ -439,14 +375,13 @@ def add_paper_eval_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def add_experiment_parsers(subparsers: Any) -> None:
-    """Add compare, ablate, sweep, predictors, urgency, record and table to ``sb3-mqlc``."""
+    """Add compare, ablate, sweep, predictors, urgency, table, stats and paper-eval to ``sb3-mqlc``."""
     for add in (
         add_compare_parser,
         add_ablate_parser,
         add_sweep_parser,
         add_predictors_parser,
         add_urgency_parser,
-        add_record_parser,
         add_table_parser,
         add_stats_parser,
         add_paper_eval_parser,

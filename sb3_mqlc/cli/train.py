@@ -1,41 +1,37 @@
-"""``sb3-mqlc``: train, evaluate and compare on MultiAgentHighway-v0.
+"""``sb3-mqlc train``, ``evaluate`` and ``record``: one model at a time.
 
 sb3-mqlc train --algo dqn --scenario normal --timesteps 2000 --seed 0 --out runs/dqn
-sb3-mqlc evaluate --algo dqn --model runs/dqn/model.zip --scenario normal --eval-episodes 20
+sb3-mqlc evaluate --model runs/dqn/model.zip --scenario normal --eval-episodes 20
 sb3-mqlc evaluate --algo random --scenario normal --eval-episodes 20
-
-Every subcommand speaks the options of :mod:`sb3_mqlc.cli_options`. A bad argument, or a value
-the package refuses (``ValueError`` / ``TypeError`` / a missing file), ends with
-``sb3-mqlc: error: ...`` and exit status 2, without a traceback (set ``SB3_MQLC_TRACEBACK=1``
-to see one).
+sb3-mqlc record --model runs/normal/runs/mqlc/seed0/model.zip --out ep.gif   # Figure 9
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import shutil
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 
-from sb3_mqlc.cli_options import (
+from sb3_mqlc.cli.options import (
     add_checkpoint_option,
     add_common_options,
     add_option,
+    finite_float,
     model_file,
     non_negative_int,
+    positive_float,
     positive_int,
 )
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
 from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
-from sb3_mqlc.common.threads import ENV_VARIABLE, set_threads
-from sb3_mqlc.envs import make_joint_vec_env, register_envs
+from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.experiments.algos import ALGOS, algo_of_model, get_algo, hyperparams_for, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
-from sb3_mqlc.experiments.protocol import eval_seeds
-from sb3_mqlc.intent.cli import add_predictor_parser
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, eval_seeds
 
 
 def cmd_train(args: argparse.Namespace) -> None:
@@ -88,12 +84,8 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     print(format_summary(algo, summarize(evaluate(policy, env, eval_seeds(args.eval_episodes)))))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-mqlc", description=(__doc__ or "").splitlines()[0])
-    version = (Path(__file__).parent / "version.txt").read_text().strip()
-    parser.add_argument("--version", action="version", version=f"sb3-mqlc {version}")
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def add_train_parsers(sub: Any) -> None:
+    """Add ``train``, ``evaluate`` and ``record`` to ``sb3-mqlc``."""
     train = sub.add_parser("train", help="train one algorithm and save it")
     train.add_argument("--algo", default="dqn", choices=sorted(ALGOS), help="the row to train (docs/experiments.md)")
     add_common_options(
@@ -124,54 +116,63 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.set_defaults(func=cmd_evaluate)
 
-    add_predictor_parser(sub)  # sb3-mqlc predictor collect | train | evaluate (sb3_mqlc.intent.cli)
-    from sb3_mqlc.experiments.commands import add_experiment_parsers  # compare ablate sweep predictors urgency record
-
-    add_experiment_parsers(sub)
-    from sb3_mqlc.tuning.cli import add_tune_parser  # sb3-mqlc tune (Optuna)
-
-    add_tune_parser(sub)
-    threads_help = (
-        "torch CPU threads (default 1, or $SB3_MQLC_THREADS; compare / tune runs pass it to their workers; "
-        "a seed repeats its numbers only at the same thread count)"
-    )
-    parser.add_argument("--threads", type=positive_int, default=None, help=threads_help)
-    for leaf in _leaf_parsers(parser):  # also after the command: sb3-mqlc train --threads 2 ...
-        leaf.add_argument("--threads", type=positive_int, default=argparse.SUPPRESS, help=threads_help)
-    for each in [parser, *_all_parsers(parser)]:  # every --help shows the defaults
-        each.formatter_class = argparse.ArgumentDefaultsHelpFormatter
-    return parser
+    add_record_parser(sub)
 
 
-def _all_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
-    found = []
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for sub in dict.fromkeys(action.choices.values()):
-                found += [sub, *_all_parsers(sub)]
-    return found
+def cmd_record(args: argparse.Namespace) -> None:
+    import gymnasium as gym
 
+    from sb3_mqlc.baselines.random_agent import RandomAgent
+    from sb3_mqlc.envs import register_envs
+    from sb3_mqlc.experiments.algos import algo_of_model, get_algo
+    from sb3_mqlc.experiments.record import check_output, record_episode, save_gif, save_strip
 
-def _leaf_parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
-    """The parsers of :func:`_all_parsers` that have no subcommands of their own."""
-    return [p for p in _all_parsers(parser) if not any(isinstance(a, argparse._SubParsersAction) for a in p._actions)]
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Parse ``argv`` (default ``sys.argv[1:]``) and run the subcommand."""
+    check_output(args.out)  # before the episode is played
     register_envs()
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.threads is not None:
-        os.environ[ENV_VARIABLE] = str(args.threads)  # for the runs' worker processes too
-        set_threads(args.threads)
-    try:
-        args.func(args)
-    except (ValueError, TypeError, FileNotFoundError) as exc:
-        if os.environ.get("SB3_MQLC_TRACEBACK"):
-            raise
-        parser.exit(2, f"{parser.prog}: error: {exc}\n")
+    if args.model is None and args.algo not in (None, "random"):
+        raise ValueError(f"--model is required to record {args.algo!r}")
+    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
+    spec = get_algo(algo)
+    config = spec.make_env_config(args.config)
+    threshold, urgency_config = args.threshold, None
+    if algo == "random":
+        env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
+        policy = RandomAgent.from_env(env, seed=args.seed)
+        env.close()
+    else:
+        from sb3_mqlc.envs import make_joint_vec_env
+
+        venv = make_joint_vec_env(args.scenario, n_envs=1, seed=0, config=config)
+        policy = spec.model_class.load(args.model, env=venv, device="cpu")
+        if hasattr(policy, "urgency_threshold"):
+            threshold = policy.urgency_threshold if threshold is None else threshold
+            urgency_config = getattr(policy.policy, "urgency_config", None)
+    threshold = 1.0 if threshold is None else threshold
+    frames, info = record_episode(policy, args.scenario, args.seed, config, threshold, urgency_config)
+    out = save_gif(frames, args.out, fps=args.fps)
+    strip = save_strip(frames, Path(args.out).with_suffix(".png"), end=args.strip_end)
+    print(f"episode of {info['length']} steps (crashed: {info['crashed']}) -> {out} and {strip}")
 
 
-if __name__ == "__main__":
-    main()
+def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("record", help="render an episode with agent ids and priorities (Figure 9)")
+    p.add_argument(
+        "--algo",
+        default=None,
+        choices=sorted(ALGOS),
+        help="the row the model belongs to (default: read from the model file; random without --model)",
+    )
+    add_option(p, "--model", type=model_file, help="saved model.zip (not needed for --algo random)")
+    add_common_options(
+        p,
+        seed=EVAL_SEED_OFFSET,
+        seed_type=non_negative_int,
+        seed_help="episode seed (default: the first evaluation seed)",
+        out="episode.gif",
+        out_help=".gif (Pillow) or .mp4 (needs imageio-ffmpeg), with a 3-frame .png strip beside it",
+    )
+    p.add_argument("--threshold", type=finite_float, help="urgency threshold (default: the model's, else 1)")
+    p.add_argument("--fps", type=positive_float, default=2.0, help="frames per second of the GIF")
+    p.add_argument("--strip-end", type=non_negative_int, help="last frame of the 3-frame PNG strip (default: the last)")
+    p.set_defaults(func=cmd_record)
+    return p

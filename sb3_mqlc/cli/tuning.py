@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from sb3_mqlc.cli_options import add_checkpoint_option, add_common_options, non_negative_int, positive_int
+from sb3_mqlc.cli.options import add_checkpoint_option, add_common_options, non_negative_int, positive_int
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
