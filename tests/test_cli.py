@@ -89,7 +89,7 @@ def assert_clean_error(capsys, argv: list[str], message: str) -> None:
 def test_bad_input_is_rejected(tmp_path, capsys):
     assert_clean_error(capsys, ["train", "--algo", "nope", "--out", str(tmp_path)], "invalid choice: 'nope'")
     assert_clean_error(capsys, ["evaluate", "--algo", "dqn", "--scenario", "sparse"], "--model is required")
-    assert_clean_error(capsys, ["train", "--out", str(tmp_path), "--seed", "-1"], "training seeds must lie in")
+    assert_clean_error(capsys, ["train", "--out", str(tmp_path), "--seed", "-1"], "training seed must lie in [0, 999]")
 
 
 def test_mqlc_train_and_evaluate_use_its_intention_env(tmp_path, capsys):

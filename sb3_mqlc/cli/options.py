@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_mqlc.envs.scenarios import SCENARIOS
-from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET
+from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, MAX_RUN_SEED, RUN_SEED_STRIDE
 
 REQUIRED = object()
 """``out=REQUIRED``: the option must be given."""
@@ -65,6 +65,18 @@ def training_seed(text: str) -> int:
     if not 0 <= value < EVAL_SEED_OFFSET:
         raise argparse.ArgumentTypeError(
             f"training seeds must lie in [0, {EVAL_SEED_OFFSET}) to stay disjoint from evaluation seeds, got {value}"
+        )
+    return value
+
+
+def run_seed(text: str) -> int:
+    """A run's training seed, in ``[0, 999]``: its envs are seeded ``1000 * seed + k``
+    (:func:`~sb3_mqlc.experiments.protocol.check_run_seed`), below the evaluation seeds."""
+    value = _integer(text)
+    if not 0 <= value <= MAX_RUN_SEED:
+        raise argparse.ArgumentTypeError(
+            f"a run's training seed must lie in [0, {MAX_RUN_SEED}] (its envs are seeded {RUN_SEED_STRIDE} * seed + k, "
+            f"below the evaluation seeds {EVAL_SEED_OFFSET}+), got {value}"
         )
     return value
 

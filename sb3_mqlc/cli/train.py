@@ -25,13 +25,15 @@ from sb3_mqlc.cli.options import (
     non_negative_int,
     positive_float,
     positive_int,
+    run_seed,
 )
-from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.common.joint_off_policy import JointOffPolicyAlgorithm
 from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.experiments.algos import ALGOS, algo_of_model, get_algo, hyperparams_for, load_hyperparams
 from sb3_mqlc.experiments.metrics import evaluate, format_summary, random_policy, summarize
 from sb3_mqlc.experiments.protocol import EVAL_SEED_OFFSET, eval_seeds
+from sb3_mqlc.experiments.session import open_session
 
 
 def cmd_train(args: argparse.Namespace) -> None:
@@ -40,30 +42,28 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise ValueError(f"{args.algo!r} has nothing to train; evaluate it directly")
     if (Path(args.out) / "model.zip").exists() and not args.force:  # before any work
         raise ValueError(f"{Path(args.out) / 'model.zip'} exists; pass --force to overwrite it, or another --out")
-    config = spec.make_env_config(args.config)
-    venv = make_joint_vec_env(args.scenario, n_envs=args.n_envs, seed=args.seed, config=config)
     hyperparams = hyperparams_for(load_hyperparams(args.hyperparams), args.algo, args.hyperparams)
-    model = spec.build(venv, args.seed, hyperparams)
-    start = time.time()
-    n_agents = venv.action_space.nvec.size
     out = Path(args.out)
     checkpoints = out / CHECKPOINT_DIR
     settings = {k: getattr(args, k) for k in ("algo", "scenario", "seed", "n_envs", "config", "timesteps")}
     settings["hyperparams"] = hyperparams
-    resumed = resume_latest(model, checkpoints, settings) if args.checkpoint_every else None
-    if resumed is not None:
-        print(f"resuming from {resumed.path} ({resumed.num_timesteps} timesteps done)")
-    learn_with_checkpoints(
-        model,
-        spec.timesteps(args.timesteps, n_agents),
-        checkpoints,
-        spec.timesteps(args.checkpoint_every, n_agents) if args.checkpoint_every else None,
-        resumed=resumed,
+    session = open_session(  # the seeding of a compare run with the same seed: the same model
+        args.algo,
+        args.scenario,
+        args.seed,
+        n_envs=args.n_envs,
+        config=spec.make_env_config(args.config),
+        hyperparams=hyperparams,
+        checkpoints=checkpoints if args.checkpoint_every else None,
         settings=settings,
-        progress_bar=args.progress_bar,
     )
+    if session.resumed is not None:
+        print(f"resuming from {session.resumed.path} ({session.resumed.num_timesteps} timesteps done)")
+    start = time.time()
+    session.learn(args.timesteps, args.checkpoint_every, progress_bar=args.progress_bar)
     out.mkdir(parents=True, exist_ok=True)
-    model.save(out / "model.zip")
+    session.model.save(out / "model.zip")
+    session.close()
     shutil.rmtree(checkpoints, ignore_errors=True)  # the run is complete: a rerun trains anew
     print(f"trained {args.algo} for {args.timesteps} joint env steps in {time.time() - start:.0f} s -> {out}")
 
@@ -89,7 +89,12 @@ def add_train_parsers(sub: Any) -> None:
     train = sub.add_parser("train", help="train one algorithm and save it")
     train.add_argument("--algo", default="dqn", choices=sorted(ALGOS), help="the row to train (docs/experiments.md)")
     add_common_options(
-        train, timesteps=2000, out_help="output folder (model.zip)", deprecated={"--timesteps": ["--joint-steps"]}
+        train,
+        timesteps=2000,
+        seed_type=run_seed,
+        seed_help="training seed: the model's, its envs seeded 1000 * seed + k (as a compare run with this seed)",
+        out_help="output folder (model.zip)",
+        deprecated={"--timesteps": ["--joint-steps"]},
     )
     add_option(train, "--n-envs", type=positive_int, default=1, help="parallel joint envs (DummyVecEnv)")
     train.add_argument("--hyperparams", help="YAML file of algorithm keyword arguments")

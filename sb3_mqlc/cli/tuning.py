@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from sb3_mqlc.cli.options import add_checkpoint_option, add_common_options, non_negative_int, positive_int
+from sb3_mqlc.cli.options import add_checkpoint_option, add_common_options, non_negative_int, positive_int, run_seed
 from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
@@ -38,7 +38,9 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     )
     add_common_options(
         p,
-        seed_help="seeds the sampler; trial k trains with seed+k. Give each worker of a shared study its own",
+        seed_type=run_seed,
+        seed_help="seeds the sampler; trial k trains with run seed seed+k (<= 999, as compare's). Give each worker "
+        "of a shared study its own",
         timesteps=2000,
         timesteps_help="training budget of a trial, in joint env steps",
         eval_episodes=5,

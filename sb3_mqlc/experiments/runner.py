@@ -43,14 +43,15 @@ from typing import Any
 
 import numpy as np
 
-from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.checkpoint import CHECKPOINT_DIR
 from sb3_mqlc.common.threads import default_threads, set_threads
 from sb3_mqlc.experiments.algos import get_algo
 from sb3_mqlc.experiments.backends import LocalBackend, SlurmBackend
 from sb3_mqlc.experiments.metrics import EpisodeMetrics, evaluate
-from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, RUN_SEED_STRIDE, check_run_seed, eval_seeds
+from sb3_mqlc.experiments.protocol import CURVE_SEED_OFFSET, eval_seeds
 from sb3_mqlc.experiments.report import combined_table as _combined_table
 from sb3_mqlc.experiments.report import full_markdown, seed_means, write_curves_csv, write_episodes_csv, write_report
+from sb3_mqlc.experiments.session import open_session
 from sb3_mqlc.experiments.stats import format_ci, mean_ci
 
 __all__ = [
@@ -277,40 +278,41 @@ def run_one(
     import gymnasium as gym
     import torch
 
-    from sb3_mqlc.envs import make_joint_vec_env, register_envs
-
     if keep_best:
         check_keep_best(spec, out)
     done = load_result(spec, out)
     if done is not None:
         return done
     set_threads(default_threads() or 1)  # one thread per run unless SB3_MQLC_THREADS / --threads says more
-    register_envs()
-    algo = get_algo(spec.algo)
-    seed = check_run_seed(spec.seed, spec.n_envs)
     env_config = spec.env_config()
     run_dir = spec.run_dir(out)
     run_dir.mkdir(parents=True, exist_ok=True)
-
-    venv = make_joint_vec_env(spec.scenario, n_envs=spec.n_envs, seed=seed * RUN_SEED_STRIDE, config=env_config)
-    n_agents = int(venv.action_space.nvec.size)
+    checkpoints = run_dir / CHECKPOINT_DIR
+    session = open_session(
+        spec.algo,
+        spec.scenario,
+        spec.seed,
+        n_envs=spec.n_envs,
+        config=env_config,
+        hyperparams=spec.hyperparams,
+        checkpoints=checkpoints if checkpoint_every else None,
+        settings=spec.settings(),
+    )
+    model, n_agents, resumed = session.model, session.n_agents, session.resumed
+    algo = session.algo
     eval_env = gym.make("MultiAgentHighway-v0", scenario=spec.scenario, config=env_config)
-    model = algo.build(venv, seed, dict(spec.hyperparams))
     curve: list[dict[str, float]] = []
     best = BestModel() if keep_best else None
-    checkpoints = run_dir / CHECKPOINT_DIR
     start = time.time()
     done_seconds = 0.0
     if algo.trainable:
-        steps_per_joint = algo.timesteps(1, n_agents)
-        resumed = resume_latest(model, checkpoints, spec.settings()) if checkpoint_every else None
         if resumed is not None:
             curve.extend(resumed.extra["curve"])
             done_seconds = resumed.extra["train_seconds"]
             if best is not None:
                 _resume_best(best, resumed.extra, resumed.path)
         callback = _make_callback(
-            eval_env, spec, steps_per_joint, curve, position, resumed.extra["next_eval"] if resumed else 0, best
+            eval_env, spec, session.timesteps(1), curve, position, resumed.extra["next_eval"] if resumed else 0, best
         )
 
         def checkpoint_state() -> dict[str, Any]:
@@ -318,16 +320,7 @@ def run_one(
             state = {"curve": list(curve), "next_eval": callback.next_eval, "train_seconds": seconds}
             return state if best is None else {**state, "best": copy.deepcopy(best.__dict__)}
 
-        learn_with_checkpoints(
-            model,
-            algo.timesteps(spec.joint_steps, n_agents),
-            checkpoints,
-            algo.timesteps(checkpoint_every, n_agents) if checkpoint_every else None,
-            resumed=resumed,
-            settings=spec.settings(),
-            callback=callback,
-            extra=checkpoint_state,
-        )
+        session.learn(spec.joint_steps, checkpoint_every, callback=callback, extra=checkpoint_state)
     train_seconds = done_seconds + time.time() - start
     start = time.time()
     episodes = evaluate(model, eval_env, eval_seeds(spec.eval_episodes))
@@ -342,7 +335,7 @@ def run_one(
         model.save(run_dir / "model.zip")
     if best is not None:
         best_result = _evaluate_best(model, eval_env, spec, best, curve[-1], episodes, run_dir, save_model)
-    venv.close()
+    session.close()
     eval_env.close()
     result = {
         "spec": spec.settings(),

@@ -17,11 +17,12 @@ import gymnasium as gym
 import optuna
 from optuna.trial import TrialState
 
-from sb3_mqlc.common.checkpoint import latest_checkpoint, learn_with_checkpoints, resume_latest
+from sb3_mqlc.common.checkpoint import latest_checkpoint
 from sb3_mqlc.common.joint_actions import N_ACTIONS
-from sb3_mqlc.envs import ENV_ID, make_joint_vec_env, register_envs
+from sb3_mqlc.envs import ENV_ID, register_envs
 from sb3_mqlc.experiments.algos import get_algo
-from sb3_mqlc.experiments.protocol import check_training_seed, eval_seeds
+from sb3_mqlc.experiments.protocol import eval_seeds
+from sb3_mqlc.experiments.session import open_session
 from sb3_mqlc.tuning.callbacks import TrialEvalCallback, parameters_are_finite
 from sb3_mqlc.tuning.samplers import HYPERPARAMS_SAMPLER
 
@@ -111,41 +112,43 @@ class TuneObjective:
         sampled = self.sampler(trial, N_ACTIONS, self.n_envs, {"using_her_replay_buffer": False, "her_kwargs": {}})
         hyperparams = _merge(self.hyperparams, sampled)
         trial.set_user_attr("hyperparams", hyperparams)
-        seed = check_training_seed(self.seed + number)
-        make_config = getattr(spec, "make_env_config", None)
-        config = make_config(self.config) if make_config is not None else self.config
-        venv = make_joint_vec_env(self.scenario, n_envs=self.n_envs, seed=seed, config=config)
+        seed = self.seed + number
+        config = spec.make_env_config(self.config)
         eval_env = gym.make(ENV_ID, scenario=self.scenario, config=copy.deepcopy(config))
-        model = None
+        session = None
         try:
-            n_agents = int(venv.action_space.nvec.size)
-            total = spec.timesteps(self.timesteps, n_agents)
-            callback = TrialEvalCallback(
-                eval_env,
-                trial,
-                eval_seeds(self.n_eval_episodes, offset=VALIDATION_SEED_OFFSET),
-                eval_every=max(total // self.n_evaluations, 1),
-                verbose=self.verbose,
-            )
+            settings = {"hyperparams": hyperparams, "seed": seed, "total": self.timesteps}
             try:
-                model = spec.build(venv, seed, copy.deepcopy(hyperparams))
-                settings = {"hyperparams": hyperparams, "seed": seed, "total": total}
-                resumed = resume_latest(model, folder, settings) if folder is not None else None
-                if resumed is not None:
-                    callback.restore(resumed.extra["callback"])
+                session = open_session(
+                    self.algo,
+                    self.scenario,
+                    seed,
+                    n_envs=self.n_envs,
+                    config=config,
+                    hyperparams=copy.deepcopy(hyperparams),
+                    checkpoints=folder,
+                    settings=settings,
+                )
+                total = session.timesteps(self.timesteps)
+                callback = TrialEvalCallback(
+                    eval_env,
+                    trial,
+                    eval_seeds(self.n_eval_episodes, offset=VALIDATION_SEED_OFFSET),
+                    eval_every=max(total // self.n_evaluations, 1),
+                    verbose=self.verbose,
+                )
+                if session.resumed is not None:
+                    callback.restore(session.resumed.extra["callback"])
                 if folder is not None:
                     _write_owner(folder, trial.number)
-                learn_with_checkpoints(
-                    model,
-                    total,
-                    folder,
-                    spec.timesteps(self.checkpoint_every, n_agents) if self.checkpoint_every else None,
-                    resumed=resumed,
-                    settings=settings,
+                session.learn(
+                    self.timesteps,
+                    self.checkpoint_every,
                     callback=callback,
                     extra=lambda: {"callback": callback.state()},
                 )
             except (AssertionError, ValueError, RuntimeError) as error:  # rl-zoo3: NaN -> pruned
+                model = session.model if session is not None else None
                 if _looks_like_divergence(error) or not parameters_are_finite(model):
                     trial.set_user_attr("pruned_reason", f"diverged: {type(error).__name__}: {error}")
                     raise optuna.TrialPruned(f"diverged: {error}") from error
@@ -163,9 +166,10 @@ class TuneObjective:
                     trial.set_user_attr(key, callback.last_summary[key])
             return float(callback.last_mean_reward)
         finally:
-            venv.close()
+            if session is not None:
+                session.close()
             eval_env.close()
-            del model
+            del session
 
 
 # --- resuming interrupted trials -------------------------------------------------------------------
