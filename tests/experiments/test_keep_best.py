@@ -17,17 +17,8 @@ from sb3_mqlc.envs import make_joint_vec_env
 from sb3_mqlc.experiments.algos import ALGOS, get_algo
 from sb3_mqlc.experiments.metrics import evaluate
 from sb3_mqlc.experiments.protocol import eval_seeds
-from sb3_mqlc.experiments.runner import (
-    RESULT_FILE,
-    BestModel,
-    Experiment,
-    RunSpec,
-    _evaluate_best,
-    _resume_best,
-    _summary_point,
-    curve_seeds,
-    run_one,
-)
+from sb3_mqlc.experiments.run import BestModel, _evaluate_best, _resume_best, _summary_point
+from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, RunSpec, curve_seeds, run_one
 from sb3_mqlc.mqlc import QCOMBO
 from tests.helpers import TINY
 from tests.test_resume import HYPERPARAMS, kill_after_first_checkpoint
