@@ -1,4 +1,4 @@
-"""Every relative link of README.md and docs/ points at a file that exists, and at a heading of it.
+"""Every relative link of README.md, docs/ and studies/ points at a file that exists, and at a heading of it.
 
 Anchors follow GitHub's rule for heading ids: lower case, punctuation but ``-`` and ``_`` dropped,
 spaces to ``-``.
@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md")), *sorted((ROOT / "studies").rglob("*.md"))]
 LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
 FENCED = re.compile(r"```.*?```", re.DOTALL)
 CODE = re.compile(r"```.*?```|`[^`\n]*`", re.DOTALL)

@@ -9,7 +9,7 @@ The command line is this one package; the library packages import nothing from i
 - :mod:`sb3_mqlc.cli.options`: the shared option vocabulary and the argument checkers;
 - :mod:`sb3_mqlc.cli.train`: ``train``, ``evaluate``, ``record``;
 - :mod:`sb3_mqlc.cli.experiments`: ``compare``, ``ablate``, ``sweep``, ``predictors``, ``urgency``,
-  ``table``, ``stats``, ``paper-eval``;
+  ``table``, ``stats``, ``paper-eval``, ``report``, ``curve-average``;
 - :mod:`sb3_mqlc.cli.tuning`: ``tune``;
 - :mod:`sb3_mqlc.cli.predictors`: ``predictor collect | train | evaluate``.
 
@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_train_parsers(sub)  # train evaluate record (sb3_mqlc.cli.train)
     add_predictor_parser(sub)  # predictor collect | train | evaluate (sb3_mqlc.cli.predictors)
-    add_experiment_parsers(sub)  # compare ablate sweep predictors urgency table stats paper-eval
+    add_experiment_parsers(sub)  # compare ablate sweep predictors urgency table stats paper-eval report ...
     add_tune_parser(sub)  # tune (Optuna; sb3_mqlc.cli.tuning)
     threads_help = (
         "torch CPU threads (default 1, or $SB3_MQLC_THREADS; compare / tune runs pass it to their workers; "

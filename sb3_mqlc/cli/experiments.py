@@ -7,11 +7,14 @@
     sb3-mqlc predictors --predictors gcn_gru lstm --out runs/predictors                      # Table 9
     sb3-mqlc urgency --scenario normal --timesteps 1000 --out docs/figures/urgency.png       # Figure 7
     sb3-mqlc table runs/sparse runs/normal runs/dense                                         # Table 5
+    sb3-mqlc report runs/normal --out runs/normal-partial        # the finished runs of a grid still running
+    sb3-mqlc curve-average runs/dense --from-step 10000          # each row's curve averaged from step 10 000
 
 Budgets (``--timesteps``) are joint env steps for every algorithm; the shared options are those of
 :mod:`sb3_mqlc.cli.options`. This module only parses: the work is done by
 :mod:`~sb3_mqlc.experiments.runner`, :mod:`~sb3_mqlc.experiments.urgency`,
-:mod:`~sb3_mqlc.experiments.paper_protocol` and :mod:`~sb3_mqlc.experiments.plots`. Each subparser is
+:mod:`~sb3_mqlc.experiments.paper_protocol`, :mod:`~sb3_mqlc.experiments.partial`,
+:mod:`~sb3_mqlc.experiments.curve_average` and :mod:`~sb3_mqlc.experiments.plots`. Each subparser is
 added by its ``add_*_parser(subparsers)`` function; :func:`add_experiment_parsers` adds them all.
 """
 
@@ -30,6 +33,7 @@ from sb3_mqlc.cli.options import (
     add_common_options,
     add_option,
     existing_experiment,
+    finite_float,
     non_negative_int,
     positive_int,
 )
@@ -374,8 +378,67 @@ def add_paper_eval_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
+# ---- report (the finished runs of a grid still running) -------------------------------------
+def cmd_report(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.partial import partial_report, per_run_table
+
+    results, specs = partial_report(args.folder, args.out, title=args.title, command=args.command)
+    print(f"{len(results)} finished runs -> {args.out}/table.md")
+    print(Path(args.out, "table.md").read_text())
+    print(per_run_table(results, specs))
+
+
+def add_report_parser(subparsers: Any) -> argparse.ArgumentParser:
+    from sb3_mqlc.experiments.partial import PARTIAL_TITLE
+
+    p = subparsers.add_parser(
+        "report",
+        help="copy a grid's finished runs into --out and write its table, stats, CSVs and curves for them "
+        "(a grid still running); prints the table and one line per run",
+    )
+    p.add_argument("folder", type=existing_experiment, help="the experiment folder the runner writes to (its --out)")
+    add_common_options(
+        p,
+        scenario=None,
+        config=False,
+        seed=None,
+        out_help="where the finished runs' result.json and the report go (the same compare command with "
+        "--out pointing there skips them)",
+    )
+    p.add_argument("--command", default="", help="the command that makes the whole grid (written above the table)")
+    p.add_argument("--title", default=PARTIAL_TITLE, help="heading of the table")
+    p.set_defaults(func=cmd_report)
+    return p
+
+
+# ---- curve-average (each row's curve averaged over its later points) -------------------------
+def cmd_curve_average(args: argparse.Namespace) -> None:
+    from sb3_mqlc.experiments.curve_average import curve_average_table
+
+    print(curve_average_table(args.folder, args.from_step, args.above, args.trained_only))
+
+
+def add_curve_average_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "curve-average",
+        help="each row's learning curve averaged over its points from --from-step on (curves.csv): per-seed "
+        "means, mean ± t, IQM, P(MQLC >)",
+    )
+    p.add_argument("folder", help="an experiment folder with curves.csv (written by compare or report)")
+    add_option(p, "--from-step", type=non_negative_int, default=10_000, help="first joint step averaged")
+    add_option(p, "--above", type=finite_float, help="also count the points with a higher reward than this")
+    p.add_argument(
+        "--trained-only",
+        action="store_true",
+        help="leave out the rows with a flat curve (every seed the same mean: constant and random rows)",
+    )
+    p.set_defaults(func=cmd_curve_average)
+    return p
+
+
 def add_experiment_parsers(subparsers: Any) -> None:
-    """Add compare, ablate, sweep, predictors, urgency, table, stats and paper-eval to ``sb3-mqlc``."""
+    """Add compare, ablate, sweep, predictors, urgency, table, stats, paper-eval, report and curve-average to
+    ``sb3-mqlc``."""
     for add in (
         add_compare_parser,
         add_ablate_parser,
@@ -385,5 +448,7 @@ def add_experiment_parsers(subparsers: Any) -> None:
         add_table_parser,
         add_stats_parser,
         add_paper_eval_parser,
+        add_report_parser,
+        add_curve_average_parser,
     ):
         add(subparsers)

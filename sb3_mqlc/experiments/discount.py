@@ -6,7 +6,7 @@ steps), while Table 5 reports the *undiscounted* 40-step return summed over agen
 rank the same policies differently, a learner that does its job well still loses on the table.
 :func:`policy_values` measures that ranking directly: it plays a policy on fixed seeds and returns
 each agent's ``G_0`` for several discounts (``gamma = 1`` is the table's Reward divided by N).
-``scripts/discount_control.py`` prints it for the constant policies and saved models.
+``studies/why_fast/discount_control.py`` prints it for the constant policies and saved models.
 """
 
 from __future__ import annotations

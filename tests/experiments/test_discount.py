@@ -58,7 +58,7 @@ def test_no_seeds_is_refused() -> None:
 
 
 def _script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
-    script = Path(__file__).resolve().parents[2] / "scripts" / name
+    script = Path(__file__).resolve().parents[2] / "studies" / "why_fast" / name
     return subprocess.run([sys.executable, str(script), *args], capture_output=True, text=True, timeout=300)
 
 

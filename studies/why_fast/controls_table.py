@@ -1,6 +1,6 @@
 """Print one table of control runs kept in several experiment folders, on the seeds they share.
 
-    python scripts/controls_table.py \
+    python studies/why_fast/controls_table.py \
         "DQN, γ 0.8=runs/rerun/normal-paper:dqn" "DQN, γ 0.99=runs/rerun/why-fast/dqn-gamma0.99:dqn" --seeds 0 1 2
 
 Each argument is ``LABEL=FOLDER:ALGO`` (a folder that ``sb3-mqlc compare`` wrote, and the algorithm

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The calibration measurement of docs/results/calibration.md: Random and the five constant policies on the same
 # 50 evaluation episodes (seeds 1 000 000-1 000 049) under each traffic preset. Nothing is trained.
-# Usage: bash scripts/calibration.sh [scenario ...]   (default: normal); writes runs/calibration/<scenario>-<preset>/
+# Usage: bash studies/calibration/calibration.sh [scenario ...]   (default: normal); writes runs/calibration/<scenario>-<preset>/
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."  # the repository root
 export OMP_NUM_THREADS=1
 for scenario in "${@:-normal}"; do
   for preset in default paper paper-literal; do

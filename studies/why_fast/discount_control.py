@@ -1,6 +1,6 @@
 """Rank policies by the discounted return a learner optimises and by the table's undiscounted Reward.
 
-    python scripts/discount_control.py --scenario normal --preset paper --episodes 50 \
+    python studies/why_fast/discount_control.py --scenario normal --preset paper --episodes 50 \
         --model DQN=dqn:runs/rerun/normal-paper/runs/dqn/seed0/model.zip
 
 Plays the five constant policies (and any saved models given with ``--model LABEL=ALGO:PATH``) on

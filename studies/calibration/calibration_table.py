@@ -1,6 +1,6 @@
-"""Print the calibration table of docs/results/calibration.md from the folders scripts/calibration.sh wrote.
+"""Print the calibration table of docs/results/calibration.md from the folders calibration.sh wrote.
 
-    python scripts/calibration_table.py runs/calibration [--paper-protocol]
+    python studies/calibration/calibration_table.py runs/calibration [--paper-protocol]
 
 Per scenario, preset and policy: Length / Speed / Reward as the mean over every evaluation episode
 ± the 95 % t half-width over episodes, and the crash rate. With ``--paper-protocol`` also the
@@ -31,7 +31,7 @@ def _cell(values: np.ndarray) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", help="the parent of <scenario>-<preset>/ folders")
-    parser.add_argument("--paper-protocol", action="store_true", help="add the best-90 %-of-episodes means")
+    parser.add_argument("--paper-protocol", action="store_true", help="add the best-90 %%-of-episodes means")
     args = parser.parse_args()
     head = "| scenario | preset | policy | Length | Speed | Reward | crash rate |"
     head += " best 90 %: Length / Speed / Reward |" if args.paper_protocol else ""

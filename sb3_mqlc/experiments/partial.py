@@ -1,25 +1,27 @@
-"""Report the finished runs of an experiment folder whose grid is not complete yet.
+"""The report of an experiment folder whose grid is not complete yet (``sb3-mqlc report``).
 
 ``sb3-mqlc compare`` writes ``table.md``, ``stats.md`` / ``stats.json``, ``episodes.csv``,
 ``curves.csv`` and ``curves.png`` only when every run of its grid has finished. For a grid that
-takes longer than one sitting, this script copies each finished run's ``result.json`` into
-``--out`` (so that rerunning the same ``compare`` command with ``--out`` pointing there skips them)
-and writes the same outputs for the runs finished so far, then prints one line per run (its final
-model and, with ``--keep-best``, its best curve point; the machine that made it):
+takes longer than one sitting, :func:`partial_report` copies each finished run's ``result.json``
+into another folder (so that rerunning the same ``compare`` command with ``--out`` pointing there
+skips them) and writes the same outputs there for the runs finished so far; :func:`per_run_table`
+gives one line per run (its final model and, with ``--keep-best``, its best curve point; the
+machine that made it).
 
-    python scripts/partial_report.py runs/rerun/normal-paper --out docs/results/rerun/normal-paper \
+    sb3-mqlc report runs/rerun/normal-paper --out docs/results/rerun/normal-paper \\
         --command "sb3-mqlc compare ..." --title "normal, paper traffic (partial)"
 """
 
 from __future__ import annotations
 
-import argparse
 import shutil
 from pathlib import Path
 from typing import Any
 
 from sb3_mqlc.experiments.algos import ALGOS
 from sb3_mqlc.experiments.runner import RESULT_FILE, Experiment, RunSpec, load_experiment, seed_means
+
+PARTIAL_TITLE = "Comparison (finished runs only)"
 
 
 def _scores(evaluation: dict[str, Any]) -> str:
@@ -54,30 +56,34 @@ def per_run_table(results: dict[RunSpec, dict[str, Any]], specs: list[RunSpec]) 
     return "\n".join(lines)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("folder", help="the experiment folder the runner writes to (its --out)")
-    parser.add_argument("--out", required=True, help="where the finished runs and the report go")
-    parser.add_argument("--command", default="", help="the command that makes the whole grid")
-    parser.add_argument("--title", default="Comparison (finished runs only)")
-    args = parser.parse_args()
+def partial_report(
+    folder: str | Path, out: str | Path, *, title: str = PARTIAL_TITLE, command: str = ""
+) -> tuple[dict[RunSpec, dict[str, Any]], list[RunSpec]]:
+    """Copy ``folder``'s finished runs into ``out`` and write ``out``'s report for them.
 
-    source, out = Path(args.folder), Path(args.out)
+    :param folder: the experiment folder the runner writes to (its ``--out``)
+    :param out: where the finished runs' ``result.json`` and the report go (``table.md``,
+        ``stats.md``, ``stats.json``, ``episodes.csv``, ``curves.csv``, ``curves.png``)
+    :param title: heading of the table
+    :param command: the command that makes the whole grid (written above the table)
+    :return: the finished runs' results and their specs in table order (rows as in ``ALGOS``,
+        then seeds), for :func:`per_run_table`
+    :raises FileNotFoundError: ``folder`` does not exist
+    :raises ValueError: no run of ``folder`` has finished
+    """
+    source, target_root = Path(folder), Path(out)
+    if not source.is_dir():
+        raise FileNotFoundError(f"no such folder: {str(source)!r}")
     results = load_experiment(source)
     if not results:
-        raise SystemExit(f"no finished run (runs/*/seed*/{RESULT_FILE}) under {source}")
+        raise ValueError(f"no finished run (runs/*/seed*/{RESULT_FILE}) under {str(source)!r}")
+    same = target_root.resolve() == source.resolve()  # the report written beside the running grid
     for spec in results:
-        target = spec.run_dir(out)
-        target.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(spec.run_dir(source) / RESULT_FILE, target / RESULT_FILE)
+        if not same:
+            target = spec.run_dir(target_root)
+            target.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(spec.run_dir(source) / RESULT_FILE, target / RESULT_FILE)
     rank = {name: i for i, name in enumerate(ALGOS)}
     specs = sorted(results, key=lambda s: (rank.get(s.algo, len(rank)), s.row, s.seed))
-    experiment = Experiment(runs=specs, out=out, title=args.title, command=args.command, results=results)
-    experiment.write_outputs()
-    print(f"{len(results)} finished runs -> {out}/table.md")
-    print((out / "table.md").read_text())
-    print(per_run_table(results, specs))
-
-
-if __name__ == "__main__":
-    main()
+    Experiment(runs=specs, out=target_root, title=title, command=command, results=results).write_outputs()
+    return results, specs
