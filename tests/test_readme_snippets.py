@@ -1,9 +1,10 @@
-"""Every Python block of README.md runs, as written, on a budget made tiny by a switch.
+"""Every Python block of README.md and docs/*.md runs, as written, on a budget made tiny by a switch.
 
 The switch, not an edit of the text: ``OffPolicyAlgorithm.learn`` is capped at ``DOCS_BUDGET`` timesteps
 (each snippet's ``total_timesteps`` stays as printed) and the blocks run in a scratch folder, each
 in a fresh namespace: a reader copies one snippet, so each must stand alone. A block that fails (a
-``NameError``, a renamed argument) fails CI.
+``NameError``, a renamed argument) fails CI. :data:`NOT_RUN` lists the blocks that cannot run here,
+each with its reason.
 """
 
 from __future__ import annotations
@@ -18,6 +19,11 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS_BUDGET = 160
 """Timesteps any ``learn`` in a snippet actually trains (past MQLC's 100 learning_starts)."""
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.MULTILINE | re.DOTALL)
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+NOT_RUN = {
+    ("tuning.md", "from rl_zoo3.train import train"): "rl-zoo3's command line: it reads its arguments from sys.argv",
+}
+"""``(page, a line of the block)``: blocks that are not run, and why."""
 
 
 def python_blocks(page: Path) -> list[str]:
@@ -28,7 +34,13 @@ def test_readme_has_python_blocks():
     assert len(python_blocks(ROOT / "README.md")) >= 2
 
 
-def test_every_readme_python_block_runs(tmp_path, monkeypatch):
+def test_the_not_run_list_names_existing_blocks():
+    for page, line in NOT_RUN:
+        assert any(line in block for block in python_blocks(ROOT / "docs" / page)), (page, line)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_python_block_runs(page, tmp_path, monkeypatch):
     learn = OffPolicyAlgorithm.learn
 
     def tiny_learn(self, total_timesteps, *args, **kwargs):
@@ -37,8 +49,11 @@ def test_every_readme_python_block_runs(tmp_path, monkeypatch):
 
     monkeypatch.setattr(OffPolicyAlgorithm, "learn", tiny_learn)  # under every algorithm's own learn()
     monkeypatch.chdir(tmp_path)
-    for i, block in enumerate(python_blocks(ROOT / "README.md")):
+    for i, block in enumerate(python_blocks(page)):
+        if any(page.name == name and line in block for name, line in NOT_RUN):
+            continue
+        where = f"{page.relative_to(ROOT)} python block {i + 1}"
         try:
-            exec(compile(block, f"README.md python block {i + 1}", "exec"), {"__name__": "__readme__"})  # noqa: S102 - our own docs
+            exec(compile(block, where, "exec"), {"__name__": "__docs__"})  # noqa: S102 - our own docs
         except Exception as exc:  # the block and its error, not a bare traceback into exec
-            pytest.fail(f"README.md python block {i + 1} failed: {type(exc).__name__}: {exc}\n{block}")
+            pytest.fail(f"{where} failed: {type(exc).__name__}: {exc}\n{block}")
