@@ -37,8 +37,9 @@ class BatchedHighwayVecEnv(VecEnv):
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
     :param n_envs: K
     :param config: env config overrides (as for :class:`MultiAgentHighwayEnv`); ``simulation``
-        must be ``"compiled"`` (the default); ``intention``, ``show_trajectories`` and
-        ``termination="first"`` are not supported here (``ValueError``: use ``DummyVecEnv``)
+        must be ``"compiled"`` (the default); ``intention`` and ``show_trajectories`` are not
+        supported here (``ValueError``: use ``DummyVecEnv``); ``termination`` is honoured as by the
+        single env (``"any"`` AV's crash ends the episode, or only the ``"first"`` AV's)
     :param seed: env ``k`` is reset with ``seed + k`` at the first :meth:`reset` (``None``: unseeded)
     """
 
@@ -50,9 +51,8 @@ class BatchedHighwayVecEnv(VecEnv):
             ("simulation", "compiled"),
             ("intention", None),
             ("show_trajectories", False),
-            ("termination", "any"),
         )
-        for key, allowed in unsupported:  # termination: the batched core ends an episode on any AV's crash
+        for key, allowed in unsupported:
             if config.get(key, allowed) != allowed:
                 raise ValueError(
                     f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {config[key]!r}; "

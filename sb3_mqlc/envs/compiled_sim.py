@@ -637,12 +637,15 @@ if numba is not None:
         speed_range: np.ndarray,
         normalize: bool,
         offroad_terminal: bool,
+        ending: int,
         rewards: np.ndarray,
         terminated: np.ndarray,
     ) -> None:
         """``MultiAgentHighwayEnv.vehicle_reward`` of every ego and ``_is_terminated`` of every env.
 
         :param weights: ``collision_reward, right_lane_reward, high_speed_reward, on_road_reward``
+        :param ending: the first ``ending`` agents' crashes (or leaving the road) end an episode
+            (all N for ``termination="any"``, 1 for ``"first"``)
         """
         n_lanes = G.shape[0]
         lanes = n_lanes - 1 if n_lanes - 1 > 1 else 1
@@ -661,7 +664,8 @@ if numba is not None:
                     best = weights[2] + weights[1]
                     reward = 0 + (reward - weights[0]) * 1 / (best - weights[0])
                 rewards[k, i] = reward * on_road
-                done = done or I[e, CRASHED] != 0 or (offroad_terminal and on_road == 0.0)
+                if i < ending:
+                    done = done or I[e, CRASHED] != 0 or (offroad_terminal and on_road == 0.0)
             terminated[k] = done
 
     @jit
@@ -988,14 +992,16 @@ def agent_rewards(
     egos: np.ndarray,
     config: dict,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(K, N)`` rewards (``MultiAgentHighwayEnv.vehicle_reward``) and ``(K,)`` terminations of the agents."""
+    """``(K, N)`` rewards (``MultiAgentHighwayEnv.vehicle_reward``) and ``(K,)`` terminations of the envs
+    (``config["termination"]``: any agent's crash, or only the first agent's)."""
     names = ("collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward")
     weights = np.array([float(config.get(name, 0)) for name in names])
     speed_range = np.array(config["reward_speed_range"], dtype=np.float64)
     rewards = np.empty(egos.shape)
     terminated = np.empty(egos.shape[0], dtype=np.bool_)
     normalize, offroad = bool(config["normalize_reward"]), bool(config["offroad_terminal"])
-    _rewards(F, I, G, egos, weights, speed_range, normalize, offroad, rewards, terminated)
+    ending = egos.shape[1] if config.get("termination", "any") == "any" else 1  # MultiAgentHighwayEnv._is_terminated
+    _rewards(F, I, G, egos, weights, speed_range, normalize, offroad, ending, rewards, terminated)
     return rewards, terminated
 
 

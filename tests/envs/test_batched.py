@@ -25,7 +25,12 @@ def assert_infos_equal(expected: list[dict], got: list[dict], where: str) -> Non
 
 
 @pytest.mark.parametrize(
-    "scenario,config", [("sparse", {"duration": 6}), ("normal", {"duration": 5, "aggressive_ratio": 1.0})]
+    "scenario,config",
+    [
+        ("sparse", {"duration": 6}),
+        ("normal", {"duration": 5, "aggressive_ratio": 1.0}),
+        ("normal", {"duration": 8, "aggressive_ratio": 1.0, "termination": "first"}),  # the authors' rule
+    ],
 )
 def test_batched_matches_single_envs(scenario, config):
     """K = 3 batched envs against DummyVecEnv of 3 single envs: same obs, rewards, dones, infos, auto-resets."""
@@ -36,7 +41,7 @@ def test_batched_matches_single_envs(scenario, config):
     assert np.array_equal(single.reset(), batched.reset())
     n = single.action_space.shape[0]
     rng = np.random.default_rng(3)
-    resets = 0
+    resets = others_crashed = 0
     for t in range(steps):
         actions = np.where(rng.random((n_envs, n)) < 0.7, 1, rng.integers(0, 5, (n_envs, n)))
         o_s, r_s, d_s, i_s = single.step(actions)
@@ -47,6 +52,9 @@ def test_batched_matches_single_envs(scenario, config):
         assert np.array_equal(d_s, d_b), where
         assert_infos_equal(i_s, i_b, where)
         resets += int(d_s.sum())
+        others_crashed += sum(bool(i["crashed"][1:].any() and not d) for i, d in zip(i_s, d_s))
+    if config.get("termination") == "first":  # the case tells the rules apart: an AV but the first crashed, on
+        assert others_crashed > 0
     assert resets >= n_envs  # every env ran past its time limit or crashed at least once
     # the vehicle objects of the sub-envs are synced on demand
     positions = batched.get_attr("road")[0].vehicles[0].position
@@ -66,9 +74,6 @@ def test_batched_seeds_and_errors():
         BatchedHighwayVecEnv("sparse", config={"intention": "constant_velocity"})
     with pytest.raises(ValueError, match="simulation"):
         BatchedHighwayVecEnv("sparse", config={"simulation": "reference"})
-    # the batched core ends an episode on any AV's crash: the authors' rule was silently ignored
-    with pytest.raises(ValueError, match=r"config\['termination'\] = 'any', got 'first'"):
-        BatchedHighwayVecEnv("sparse", config={"termination": "first"})
     with pytest.raises(ValueError, match="n_envs"):
         BatchedHighwayVecEnv("sparse", n_envs=0)
     with pytest.raises(ValueError, match="vec_env_cls"):
