@@ -180,8 +180,7 @@ class MQLCPolicy(IndividualQPolicy):
     ) -> None:
         if global_head not in GLOBAL_HEADS:
             raise ValueError(f"global_head must be one of {GLOBAL_HEADS}, got {global_head!r}")
-        if isinstance(max_candidates, bool) or not isinstance(max_candidates, int) or max_candidates < 1:
-            raise ValueError(f"max_candidates must be an integer >= 1, got {max_candidates!r}")
+        max_candidates = check_int("max_candidates", max_candidates, 1)  # 2.5: TypeError, 0: ValueError
         super().__init__(
             observation_space,
             action_space,

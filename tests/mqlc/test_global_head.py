@@ -166,6 +166,8 @@ def test_errors():
         MQLC("MlpPolicy", env, policy_kwargs={"global_head": "action_input", "global_net_arch": []})
     with pytest.raises(ValueError, match="max_candidates"):
         MQLC("MlpPolicy", env, policy_kwargs={"global_head": "action_input", "max_candidates": 0})
+    with pytest.raises(TypeError, match=r"max_candidates must be an integer >= 1, got 2.5"):  # as top_n=2.7
+        MQLC("MlpPolicy", env, policy_kwargs={"global_head": "action_input", "max_candidates": 2.5})
 
 
 @pytest.mark.parametrize("arbitration", ["priority", "global"])
