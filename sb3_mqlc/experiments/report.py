@@ -221,14 +221,27 @@ def stats_markdown(stats: dict[str, Any], reference: str = REFERENCE_ROW) -> str
     return "\n".join(lines) + "\n"
 
 
-def write_episodes_csv(results: Results, path: Path) -> None:
+def in_rows_order(results: Results, rows: Sequence[str] = ()) -> list[Any]:
+    """The runs of ``results`` in ``rows`` order, then by training seed (rows not listed after them,
+    and everything without ``rows``, in ``results`` order): the order the CSVs list them in, the
+    same whichever order the runs finished in."""
+    rank = {row: i for i, row in enumerate(rows)}
+    position = {spec: i for i, spec in enumerate(results)}
+    return sorted(results, key=lambda s: (rank.get(s.row, len(rank)), s.seed if s.row in rank else 0, position[s]))
+
+
+def write_episodes_csv(results: Results, path: Path, rows: Sequence[str] = ()) -> None:
+    """Every evaluation episode, one line each, runs in :func:`in_rows_order`. Values at full
+    precision (``repr``), so that ``sb3-mqlc stats`` recomputes from this file alone exactly what
+    the runner wrote."""
+    ordered = in_rows_order(results, rows)
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(
             ["row", "algo", "scenario", "train_seed", "episode_seed", "length", "speed", "reward", "crashed"]
         )
-        for spec, result in results.items():
-            for e in result["episodes"]:
+        for spec in ordered:
+            for e in results[spec]["episodes"]:
                 writer.writerow(
                     [
                         spec.row,
@@ -237,19 +250,20 @@ def write_episodes_csv(results: Results, path: Path) -> None:
                         spec.seed,
                         e["seed"],
                         e["length"],
-                        f"{e['speed']:.4f}",
-                        f"{e['reward']:.4f}",
+                        repr(float(e["speed"])),
+                        repr(float(e["reward"])),
                         int(e["crashed"]),
                     ]
                 )
 
 
-def write_curves_csv(results: Results, path: Path) -> None:
+def write_curves_csv(results: Results, path: Path, rows: Sequence[str] = ()) -> None:
+    """Every curve point of every run (3 decimals), runs in :func:`in_rows_order`."""
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["row", "train_seed", "joint_steps", "length", "speed", "reward"])
-        for spec, result in results.items():
-            for p in result["curve"]:
+        for spec in in_rows_order(results, rows):
+            for p in results[spec]["curve"]:
                 writer.writerow(
                     [
                         spec.row,
@@ -272,8 +286,8 @@ def write_report(
     specs: Sequence[Any] = (),
 ) -> str:
     """Write episodes.csv, curves.csv, table.md, stats.json, stats.md under ``out``; returns table.md."""
-    write_episodes_csv(results, out / "episodes.csv")
-    write_curves_csv(results, out / "curves.csv")
+    write_episodes_csv(results, out / "episodes.csv", rows)
+    write_curves_csv(results, out / "curves.csv", rows)
     table = full_markdown(results, rows, failed_rows, title, command, specs)
     (out / "table.md").write_text(table)
     stats = _json_safe(row_stats(results, rows))
@@ -281,7 +295,7 @@ def write_report(
     (out / "stats.md").write_text(stats_markdown(stats))
     best = best_results(results)
     if best:
-        write_episodes_csv(best, out / "episodes_best.csv")
+        write_episodes_csv(best, out / "episodes_best.csv", rows)
         best_stats = _json_safe(row_stats(best, [r for r in rows if row_results(best, r)]))
         (out / "stats_best.json").write_text(json.dumps(best_stats, indent=1))
         (out / "stats_best.md").write_text(stats_markdown(best_stats))

@@ -9,11 +9,9 @@ keep loading, and the statistics and tables keep meaning what the pages quote.
 
 from __future__ import annotations
 
-import json
 import re
 import shutil
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -48,36 +46,17 @@ def test_a_committed_grid_rebuilds_byte_for_byte(grid: Path, tmp_path: Path) -> 
     results = load_experiment(grid)
     order = {row: i for i, row in enumerate(rows)}
     specs = sorted(results, key=lambda s: (order.get(s.row, len(order)), s.seed))
-    if (grid / "episodes.csv").exists():  # the runs in the order they finished, as episodes.csv lists them
-        lines = (grid / "episodes.csv").read_text().splitlines()[1:]
-        finished = list(dict.fromkeys((line.split(",")[0], int(line.split(",")[3])) for line in lines))
-        results = dict(sorted(results.items(), key=lambda item: finished.index((item[0].row, item[0].seed))))
     Experiment(runs=specs, out=tmp_path, title=title, command=command, results=results).write_outputs()
     for name in OUTPUTS:
         if (grid / name).exists():
             assert (tmp_path / name).read_text() == (grid / name).read_text(), f"{grid.name}/{name} differs"
 
 
-def _close(a: Any, b: Any, where: str) -> None:
-    """Equal structure, numbers within the rounding of episodes.csv (4 decimals per episode)."""
-    if isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for key in a:
-            _close(a[key], b[key], f"{where}.{key}")
-    elif isinstance(a, list):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
-            _close(x, y, f"{where}[{i}]")
-    elif isinstance(a, float) and not isinstance(b, str):
-        assert b == pytest.approx(a, abs=1e-3), where
-    else:
-        assert a == b, where
-
-
 @pytest.mark.parametrize("grid", [g for g in GRIDS if (g / "episodes.csv").exists()], ids=lambda p: p.name)
-def test_the_stats_command_recomputes_a_committed_grids_statistics_from_its_episodes(grid: Path, tmp_path) -> None:
-    """``sb3-mqlc stats`` reads only episodes.csv (values rounded to 4 decimals, rows in the order the
-    runs finished): the same statistics as the runner wrote from the results, to that rounding."""
+def test_the_stats_command_rewrites_a_committed_grids_statistics_byte_for_byte(grid: Path, tmp_path: Path) -> None:
+    """``sb3-mqlc stats`` reads only episodes.csv (full precision, runs in the table's order): the same
+    stats.md and stats.json as the runner wrote from the results."""
     shutil.copyfile(grid / "episodes.csv", tmp_path / "episodes.csv")
     main(["stats", str(tmp_path)])
-    _close(json.loads((grid / "stats.json").read_text()), json.loads((tmp_path / "stats.json").read_text()), "stats")
+    for name in ("stats.md", "stats.json"):
+        assert (tmp_path / name).read_text() == (grid / name).read_text(), f"{grid.name}/{name} differs"
