@@ -68,10 +68,27 @@ def cmd_train(args: argparse.Namespace) -> None:
     print(f"trained {args.algo} for {args.timesteps} joint env steps in {time.time() - start:.0f} s -> {out}")
 
 
-def cmd_evaluate(args: argparse.Namespace) -> None:
+def _model_algo(args: argparse.Namespace, verb: str) -> str:
+    """The row of ``--model`` (read from the zip, which names its class; a contradicting ``--algo`` is
+    refused), or ``random`` without a model; ``ValueError`` for another ``--algo`` without a model."""
     if args.model is None and args.algo not in (None, "random"):
-        raise ValueError(f"--model is required to evaluate {args.algo!r}")
-    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
+        raise ValueError(f"--model is required to {verb} {args.algo!r}")
+    return "random" if args.model is None else algo_of_model(args.model, args.algo)
+
+
+def _add_model_options(parser: argparse.ArgumentParser, model_help: str) -> None:
+    """``--algo`` (default: read from the model file) and ``--model``, as evaluate and record take them."""
+    parser.add_argument(
+        "--algo",
+        default=None,
+        choices=sorted(ALGOS),
+        help="the row the model belongs to (default: read from the model file; random without --model)",
+    )
+    add_option(parser, "--model", type=model_file, help=model_help)
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    algo = _model_algo(args, "evaluate")
     spec = get_algo(algo)
     config = spec.make_env_config(args.config)
     env = gym.make("MultiAgentHighway-v0", scenario=args.scenario, config=config)
@@ -104,13 +121,7 @@ def add_train_parsers(sub: Any) -> None:
     train.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="evaluate a saved model (or a random policy) on fixed seeds")
-    ev.add_argument(
-        "--algo",
-        default=None,
-        choices=sorted(ALGOS),
-        help="the row the model belongs to (default: read from the model file; random without --model)",
-    )
-    add_option(ev, "--model", type=model_file, help="path of a saved model.zip")
+    _add_model_options(ev, "path of a saved model.zip")
     add_common_options(
         ev,
         seed_type=non_negative_int,
@@ -129,14 +140,11 @@ def cmd_record(args: argparse.Namespace) -> None:
 
     from sb3_mqlc.baselines.random_agent import RandomAgent
     from sb3_mqlc.envs import register_envs
-    from sb3_mqlc.experiments.algos import algo_of_model, get_algo
     from sb3_mqlc.experiments.record import check_output, record_episode, save_gif, save_strip
 
     check_output(args.out)  # before the episode is played
     register_envs()
-    if args.model is None and args.algo not in (None, "random"):
-        raise ValueError(f"--model is required to record {args.algo!r}")
-    algo = "random" if args.model is None else algo_of_model(args.model, args.algo)  # the zip names its class
+    algo = _model_algo(args, "record")
     spec = get_algo(algo)
     config = spec.make_env_config(args.config)
     threshold, urgency_config = args.threshold, None
@@ -161,13 +169,7 @@ def cmd_record(args: argparse.Namespace) -> None:
 
 def add_record_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("record", help="render an episode with agent ids and priorities (Figure 9)")
-    p.add_argument(
-        "--algo",
-        default=None,
-        choices=sorted(ALGOS),
-        help="the row the model belongs to (default: read from the model file; random without --model)",
-    )
-    add_option(p, "--model", type=model_file, help="saved model.zip (not needed for --algo random)")
+    _add_model_options(p, "saved model.zip (not needed for --algo random)")
     add_common_options(
         p,
         seed=EVAL_SEED_OFFSET,
