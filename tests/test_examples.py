@@ -8,9 +8,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from tests.test_readme_snippets import DOCS_BUDGET
+from tests.test_readme_snippets import cap_learn
 
 EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.py"))
 
@@ -21,13 +20,7 @@ def test_there_are_examples():
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_an_example_runs_with_its_defaults(script, tmp_path, monkeypatch, capsys):
-    learn = OffPolicyAlgorithm.learn
-
-    def tiny_learn(self, total_timesteps, *args, **kwargs):
-        kwargs.pop("progress_bar", None)
-        return learn(self, min(int(total_timesteps), DOCS_BUDGET), *args, **kwargs)
-
-    monkeypatch.setattr(OffPolicyAlgorithm, "learn", tiny_learn)
+    cap_learn(monkeypatch)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", [str(script)])
     runpy.run_path(str(script), run_name="__main__")

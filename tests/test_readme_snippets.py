@@ -26,6 +26,17 @@ NOT_RUN = {
 """``(page, a line of the block)``: blocks that are not run, and why."""
 
 
+def cap_learn(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The switch: every ``learn`` (under each algorithm's own) trains at most ``DOCS_BUDGET`` timesteps."""
+    learn = OffPolicyAlgorithm.learn
+
+    def tiny_learn(self, total_timesteps, *args, **kwargs):
+        kwargs.pop("progress_bar", None)  # tqdm's bar is noise in a test log
+        return learn(self, min(int(total_timesteps), DOCS_BUDGET), *args, **kwargs)
+
+    monkeypatch.setattr(OffPolicyAlgorithm, "learn", tiny_learn)
+
+
 def python_blocks(page: Path) -> list[str]:
     return BLOCK.findall(page.read_text())
 
@@ -41,13 +52,7 @@ def test_the_not_run_list_names_existing_blocks():
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_python_block_runs(page, tmp_path, monkeypatch):
-    learn = OffPolicyAlgorithm.learn
-
-    def tiny_learn(self, total_timesteps, *args, **kwargs):
-        kwargs.pop("progress_bar", None)  # tqdm's bar is noise in a test log
-        return learn(self, min(int(total_timesteps), DOCS_BUDGET), *args, **kwargs)
-
-    monkeypatch.setattr(OffPolicyAlgorithm, "learn", tiny_learn)  # under every algorithm's own learn()
+    cap_learn(monkeypatch)
     monkeypatch.chdir(tmp_path)
     for i, block in enumerate(python_blocks(page)):
         if any(page.name == name and line in block for name, line in NOT_RUN):
