@@ -1,22 +1,24 @@
-"""Env steps per second: stock highway-v0 vs our env's reference, fast and compiled simulations.
+"""Env steps per second: stock highway-v0 vs our env's reference and compiled simulations.
 
 For each scenario the variants step side by side in rounds, each with random joint actions (an
 episode that ends is reset in place, and the reset is timed as part of the run), so that a slower
 or faster moment of a shared machine hits all of them alike; a round is 1 env step of the slow
-variants, 4 of ``fast`` and 20 of ``compiled`` (``REPEATS``):
+variants and 20 of ``compiled`` / ``staged`` (``REPEATS``):
 
 - ``stock``: highway-env's own ``highway-v0`` (``HighwayEnv``) with the scenario's counts on
   6 lanes, multi-agent ``DiscreteMetaAction`` and ``Kinematics`` observations (pandas), every
   human driver highway-env's ``IDMVehicle`` (the parameters of our ``ConservativeVehicle``; one
   highway-v0 config can name only one driver class);
-- ``reference`` / ``fast`` / ``compiled``: ``MultiAgentHighway-v0`` with that ``simulation``
-  (highway-env's own code / ``sb3_mqlc.envs.fast_sim`` / ``sb3_mqlc.envs.compiled_sim``), with
-  the same conservative drivers (``aggressive_ratio=0``), and again with the default B-GAP
-  driver mix (``*_bgap``).
+- ``reference`` / ``compiled``: ``MultiAgentHighway-v0`` with that ``simulation`` (highway-env's
+  own code / ``sb3_mqlc.envs.compiled``), with the same conservative drivers
+  (``aggressive_ratio=0``), and again with the default B-GAP driver mix (``*_bgap``);
+- ``staged``: ``compiled`` on its staged path (NumPy's transcendental calls between compiled
+  stages: what an AVX-512 CPU runs, where NumPy's results differ from libm's).
 
 ``--batched`` measures ``BatchedHighwayVecEnv(K)`` (env steps of all K envs per second) next to
-stock highway-v0 in the same run; ``--mqlc`` MQLC's training speed on the fast, compiled and
-batched envs; ``--vec`` ``DummyVecEnv(n)`` vs ``SubprocVecEnv(n)``.
+stock highway-v0 in the same run (``--staged`` on the staged path); ``--mqlc`` MQLC's training
+speed on the compiled and batched envs; ``--vec`` ``DummyVecEnv(n)`` vs ``SubprocVecEnv(n)``.
+The CPU kind (its vector extensions) and which path the compiled core takes are printed first.
 
     python benchmarks/env_speed.py --rounds 40
     python benchmarks/env_speed.py --batched --scenarios normal dense --rounds 30
@@ -58,25 +60,60 @@ def stock_env(scenario: str):
     return gym.make("highway-v0", config=config).unwrapped
 
 
+class StagedEnv:
+    """A compiled env that runs the staged path after every reset (same numbers, AVX-512's path)."""
+
+    def __init__(self, env) -> None:
+        self.env, self.config = env, env.config
+
+    def reset(self, **kwargs):
+        out = self.env.reset(**kwargs)
+        self.env.road.simulation.use_staged_path()
+        return out
+
+    def step(self, action):
+        return self.env.step(action)
+
+
 def our_env(scenario: str, simulation: str, bgap: bool):
     from sb3_mqlc.envs import MultiAgentHighwayEnv
 
-    config = {"simulation": simulation}
+    config = {"simulation": "compiled" if simulation == "staged" else simulation}
     if not bgap:
         config["aggressive_ratio"] = 0.0
-    return MultiAgentHighwayEnv(scenario, config=config)
+    env = MultiAgentHighwayEnv(scenario, config=config)
+    return StagedEnv(env) if simulation == "staged" else env
 
 
-VARIANTS = ("stock", "reference", "fast", "compiled", "reference_bgap", "fast_bgap", "compiled_bgap")
-REPEATS = {"stock": 1, "reference": 1, "fast": 4, "compiled": 20}
+def cpu_kind() -> str:
+    """``AVX-512`` / ``AVX2`` (from /proc/cpuinfo's flags), the model name, and the compiled core's path."""
+    from sb3_mqlc.envs.compiled import libm_exact
+
+    flags, model = set(), platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags") and not flags:
+                    flags = set(line.split(":", 1)[1].split())
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    kind = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
+    path = "one call per policy step (libm = NumPy)" if libm_exact() else "staged (NumPy differs from libm)"
+    return f"{model}, {kind}; compiled core: {path}"
+
+
+VARIANTS = ("stock", "reference", "compiled", "staged", "reference_bgap", "compiled_bgap", "staged_bgap")
+REPEATS = {"stock": 1, "reference": 1, "compiled": 20, "staged": 20}
 """Env steps per round of each simulation (so that every variant runs long enough to be timed)."""
 RATIOS = (
     ("compiled", "stock"),
-    ("compiled", "fast"),
+    ("staged", "stock"),
     ("compiled", "reference"),
-    ("fast", "stock"),
+    ("compiled", "staged"),
     ("compiled_bgap", "stock"),
-    ("compiled_bgap", "fast_bgap"),
+    ("staged_bgap", "stock"),
 )
 
 
@@ -102,9 +139,9 @@ def bench_scenario(
     steps = dict.fromkeys(envs, 0)
     episodes = dict.fromkeys(envs, 0)
     rngs = {name: np.random.default_rng(seed) for name in envs}
-    for env, _ in envs.values():
+    for env, stock_ in envs.values():
         env.reset(seed=seed)
-        if not _:
+        if not stock_:
             env.step(np.ones(n, dtype=np.int64))  # first-use costs (the JIT cache load) out of the timing
             env.reset(seed=seed)
     for _ in range(rounds):
@@ -124,7 +161,7 @@ def bench_scenario(
 
 
 def bench_batched(
-    scenario: str, rounds: int, seed: int, sizes: tuple[int, ...]
+    scenario: str, rounds: int, seed: int, sizes: tuple[int, ...], staged: bool = False
 ) -> tuple[dict[str, float], dict[str, float]]:
     """Env steps per second (all envs together) of stock highway-v0 and ``BatchedHighwayVecEnv(K)``.
 
@@ -144,6 +181,8 @@ def bench_batched(
     stock.reset(seed=seed)
     for venv in venvs.values():
         venv.reset()
+        if staged:
+            venv.simulation.use_staged_path()  # stays on it: resets only refresh its parameters
         venv.step(np.ones((venv.num_envs, n), dtype=np.int64))  # JIT cache load out of the timing
     episodes = 0
     for _ in range(rounds):
@@ -168,11 +207,10 @@ def bench_batched(
 
 
 def bench_mqlc(scenario: str, joint_steps: int, rounds: int, seed: int, n_batched: int) -> dict[str, float]:
-    """Joint env steps per second of MQLC training (Table 3 defaults, no intention) on three envs.
+    """Joint env steps per second of MQLC training (Table 3 defaults, no intention) on two envs.
 
-    ``fast``: one env with ``simulation="fast"`` (before the compiled core); ``compiled``: one
-    default env; ``batched``: ``BatchedHighwayVecEnv(n_batched)`` (a joint step counts all of its
-    envs). Interleaved in ``rounds``; CPU time of this process.
+    ``compiled``: one default env; ``batched``: ``BatchedHighwayVecEnv(n_batched)`` (a joint step
+    counts all of its envs). Interleaved in ``rounds``; CPU time of this process.
     """
     import torch as th
 
@@ -181,9 +219,6 @@ def bench_mqlc(scenario: str, joint_steps: int, rounds: int, seed: int, n_batche
 
     th.set_num_threads(1)
     models = {
-        "fast": MQLC(
-            "MultiAgentHighway", make_joint_vec_env(scenario, seed=seed, config={"simulation": "fast"}), seed=seed
-        ),
         "compiled": MQLC("MultiAgentHighway", make_joint_vec_env(scenario, seed=seed), seed=seed),
         f"batched({n_batched})": MQLC(
             "MultiAgentHighway", make_joint_vec_env(scenario, n_batched, seed=seed, vec_env_cls="batched"), seed=seed
@@ -238,14 +273,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--batched", action="store_true", help="stock vs BatchedHighwayVecEnv(K) per env step")
     parser.add_argument("--sizes", nargs="+", type=int, default=[1, 8, 32, 128], help="K for --batched")
-    parser.add_argument("--mqlc", action="store_true", help="MQLC training speed on fast / compiled / batched envs")
+    parser.add_argument("--staged", action="store_true", help="--batched on the compiled core's staged path")
+    parser.add_argument("--mqlc", action="store_true", help="MQLC training speed on compiled / batched envs")
     parser.add_argument("--joint-steps", type=int, default=400, help="MQLC joint steps per env (--mqlc)")
     parser.add_argument("--vec", action="store_true", help="DummyVecEnv vs SubprocVecEnv of the default env")
     parser.add_argument("--n-envs", type=int, default=2, help="envs per VecEnv (--vec, --mqlc)")
     args = parser.parse_args(argv)
 
     print(
-        f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"# {cpu_kind()}; Python {platform.python_version()}, "
         f"rounds={args.rounds}, seed={args.seed}, load average {os.getloadavg()}"
     )
     if args.vec:
@@ -277,7 +313,7 @@ def main(argv: list[str] | None = None) -> None:
             print("|---|---|" + "---|" * (2 * len(sizes)))
             for scenario in args.scenarios:
                 if index == 0:
-                    bench_batched.cache[scenario] = bench_batched(scenario, args.rounds, args.seed, sizes)
+                    bench_batched.cache[scenario] = bench_batched(scenario, args.rounds, args.seed, sizes, args.staged)
                 r = bench_batched.cache[scenario][index]
                 cells = " | ".join(f"{r[str(k)]:.0f}" for k in sizes)
                 ratios = " | ".join(f"{r[str(k)] / r['stock']:.0f}x" for k in sizes)

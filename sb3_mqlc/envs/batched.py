@@ -3,16 +3,17 @@
 Each env keeps its own :class:`~sb3_mqlc.envs.multi_agent_highway.MultiAgentHighwayEnv` for
 highway-env's placement at reset (Python) and for looking at it (``get_attr``, ``env_method``,
 ``render`` sync its vehicle objects first). Between resets, the vehicles of all K envs live in
-the arrays of one batch, and every substep of every env runs in the same compiled calls and the
-same NumPy calls (:func:`sb3_mqlc.envs.compiled_sim.substep`): per-call overhead is paid once
-per batch, not once per env. No processes, no pickling.
+the arrays of one :class:`~sb3_mqlc.envs.compiled.Simulation`, and every substep of every env runs
+in the same compiled calls: per-call overhead is paid once per batch, not once per env. Every
+term (observation, rewards, termination, masks) comes from :mod:`sb3_mqlc.envs.terms`, as the
+single env's do. No processes, no pickling.
 
 It follows :class:`~stable_baselines3.common.vec_env.DummyVecEnv` of K single envs exactly: env
-``k`` is seeded ``seed + k`` at the first reset (:meth:`seed`), ends its episode on a crash or
-the time limit, and is then reset (auto-reset) with ``terminal_observation`` and
-``TimeLimit.truncated`` in its info; observations, rewards, dones and infos are the same numbers
-(``tests/envs/test_batched.py``), and like a ``Monitor`` it puts ``info["episode"]`` (return,
-length, time) into the info of each episode's last step.
+``k`` is seeded ``seed + k`` at the first reset (:meth:`seed`), ends its episode on a crash
+(``config["termination"]``) or the time limit, and is then reset (auto-reset) with
+``terminal_observation`` and ``TimeLimit.truncated`` in its info; observations (with intention
+too), rewards, dones and infos are the same numbers (``tests/envs/test_batched.py``), and like a
+``Monitor`` it puts ``info["episode"]`` (return, length, time) into the info of each episode's last step.
 """
 
 from __future__ import annotations
@@ -27,7 +28,10 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from sb3_mqlc.common.joint_actions import N_ACTIONS
-from sb3_mqlc.envs import compiled_sim as cs
+from sb3_mqlc.envs import terms
+from sb3_mqlc.envs.compiled import Simulation, action_codes, compiled_available
+from sb3_mqlc.envs.compiled.layout import allocate
+from sb3_mqlc.envs.compiled.objects import sync_vehicles
 from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv
 
 
@@ -37,9 +41,8 @@ class BatchedHighwayVecEnv(VecEnv):
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
     :param n_envs: K
     :param config: env config overrides (as for :class:`MultiAgentHighwayEnv`); ``simulation``
-        must be ``"compiled"`` (the default); ``intention`` and ``show_trajectories`` are not
-        supported here (``ValueError``: use ``DummyVecEnv``); ``termination`` is honoured as by the
-        single env (``"any"`` AV's crash ends the episode, or only the ``"first"`` AV's)
+        must be ``"compiled"`` (the default) and ``show_trajectories`` off (``ValueError``: use
+        ``DummyVecEnv``); ``termination`` and ``intention`` are honoured as by the single env
     :param seed: env ``k`` is reset with ``seed + k`` at the first :meth:`reset` (``None``: unseeded)
     """
 
@@ -47,22 +50,21 @@ class BatchedHighwayVecEnv(VecEnv):
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
         config = dict(config or {})
-        unsupported = (
-            ("simulation", "compiled"),
-            ("intention", None),
-            ("show_trajectories", False),
-        )
-        for key, allowed in unsupported:
-            if config.get(key, allowed) != allowed:
-                raise ValueError(
-                    f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {config[key]!r}; "
-                    "use vec_env_cls=DummyVecEnv for this config"
-                )
-        ok, reason = cs.compiled_available()
+        ok, reason = compiled_available()
         if not ok:
             raise RuntimeError(f"BatchedHighwayVecEnv needs the compiled simulation, unavailable here: {reason}")
         self.envs = [MultiAgentHighwayEnv(scenario, config=config) for _ in range(int(n_envs))]
         env = self.envs[0]
+        for key, allowed in (("simulation", "compiled"), ("show_trajectories", False)):
+            if env.config[key] != allowed:
+                raise ValueError(
+                    f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {env.config[key]!r}; "
+                    "use vec_env_cls=DummyVecEnv for this config"
+                )
+        agents = env.action_type.agents_action_types
+        if type(env.action_type) is not MultiAgentAction or any(type(a) is not DiscreteMetaAction for a in agents):
+            raise TypeError(f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}")
+        self._codes = action_codes(agents[0].actions)
         self._stale: set[int] = set()
         super().__init__(int(n_envs), env.observation_space, env.action_space)
         self.n_agents = env.config["controlled_vehicles"]
@@ -81,16 +83,18 @@ class BatchedHighwayVecEnv(VecEnv):
     # --- batch arrays ------------------------------------------------------------------------------
     def _build(self) -> None:
         k, m = self.num_envs, self.m
-        self.F = np.zeros((k * m, cs.N_FLOAT))
-        self.I = np.zeros((k * m, cs.N_INT), dtype=np.int64)
-        self.Q = np.zeros((k * m, cs.N_PARAM))
-        self.G = self.envs[0].road.G
-        self.fma_dot = self.envs[0].road.fma_dot
-        self.starts = np.arange(k + 1, dtype=np.int64) * m
+        starts = np.arange(k + 1, dtype=np.int64) * m
         self.vehicles: list[Any] = [None] * (k * m)
-        self.controlled: list[list[Any]] = [[] for _ in range(k)]
-        self.egos = np.zeros((k, self.n_agents), dtype=np.int64)
+        self.simulation = Simulation(allocate(k * m), self.envs[0].road.lanes, starts, self.vehicles)
+        self.agents = np.zeros((k, self.n_agents), dtype=np.int64)
+        self.target_speeds: np.ndarray | None = None
         self._built = True
+
+    @property
+    def state(self) -> terms.State:
+        """The arrays of all K envs (:class:`~sb3_mqlc.envs.terms.State`)."""
+        s = self.simulation
+        return terms.State(s.vehicles, s.lanes, s.starts, self.agents)
 
     def _load(self, k: int) -> None:
         """Copy env ``k``'s freshly reset vehicles into its rows of the batch."""
@@ -98,21 +102,24 @@ class BatchedHighwayVecEnv(VecEnv):
         if len(road.packed) != self.m:
             raise ValueError(f"env {k} has {len(road.packed)} vehicles after reset, expected {self.m}")
         rows = slice(k * self.m, (k + 1) * self.m)
-        self.F[rows], self.I[rows], self.Q[rows] = road.F, road.I, road.Q
+        records = self.simulation.vehicles
+        records[rows] = road.records
+        records["env"][rows] = k
         self.vehicles[rows] = road.packed
-        self.controlled[k] = road.controlled
-        self.egos[k] = road.egos[0] + k * self.m
+        self.agents[k] = road.agents[0] + k * self.m
+        speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in road.controlled])
+        if self.target_speeds is None or self.target_speeds.shape[1:] != speeds.shape:
+            self.target_speeds = np.zeros((self.num_envs, *speeds.shape))
+        self.target_speeds[k] = speeds
         self._stale.discard(k)
-
-    def _refresh_parameters(self) -> None:
-        self.scratch = cs.Scratch(self.Q, self.starts)  # the drivers' IDM exponents are drawn at reset
 
     def _sync(self, indices: Sequence[int]) -> None:
         """Write the batch state of envs ``indices`` back into their vehicle objects."""
+        records = self.simulation.vehicles
         for k in indices:
             if k in self._stale:
                 rows = slice(k * self.m, (k + 1) * self.m)
-                cs.sync_vehicles(self.vehicles[rows], self.F[rows], self.I[rows], self.envs[k].road.lane_list)
+                sync_vehicles(self.vehicles[rows], records[rows], self.envs[k].road.lane_list)
                 self._stale.discard(k)
 
     # --- VecEnv API ------------------------------------------------------------------------------
@@ -127,7 +134,7 @@ class BatchedHighwayVecEnv(VecEnv):
             obs[k], self.reset_infos[k] = env.reset(seed=self._seeds[k], **options)
             self._load(k)
             self._episode_rewards[k], self._episode_start[k] = [], time.time()
-        self._refresh_parameters()
+        self.simulation.parameters_changed()  # the drivers' IDM exponents are drawn at reset
         self._seeds = [None] * self.num_envs
         self._reset_options()
         return obs
@@ -145,21 +152,22 @@ class BatchedHighwayVecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
         actions, self._actions = self._actions, None
-        self._meta_actions(actions)
-        for _ in range(self.frames):
-            cs.substep(self.F, self.I, self.Q, self.G, self.starts, self.scratch, self.dt, self.fma_dot, self._collide)
+        self.simulation.meta_actions(self.agents, self._codes[actions], self.target_speeds)
+        self.simulation.simulate(self.frames, self.dt)
         self._stale.update(range(self.num_envs))
         env0 = self.envs[0]
-        obs = self._observe()
-        agent_rewards, terminated = self._rewards()
-        masks = self._masks()
-        dones = np.zeros(self.num_envs, dtype=bool)
-        infos: list[dict[str, Any]] = []
-        speeds = self.F[self.egos, cs.V]
-        crashed = self.I[self.egos, cs.CRASHED] != 0
-        for k, env in enumerate(self.envs):
+        for env in self.envs:
             env.time += 1 / env0.config["policy_frequency"]
             env.steps += self.frames
+        state = self.state
+        obs = self._observe(state)
+        agent_rewards = terms.agent_rewards(state, env0.config)
+        terminated = terms.terminated(state, env0.config)
+        masks = terms.action_masks(state, self.target_speeds.shape[2], *self._mask_axes())
+        speeds, crashed = terms.agent_infos(state)
+        dones = np.zeros(self.num_envs, dtype=bool)
+        infos: list[dict[str, Any]] = []
+        for k, env in enumerate(self.envs):
             truncated = env._is_truncated()
             info = {
                 "speeds": speeds[k].copy(),
@@ -182,37 +190,26 @@ class BatchedHighwayVecEnv(VecEnv):
             self._load(k)
             self._episode_rewards[k], self._episode_start[k] = [], time.time()
         if reset:
-            self._refresh_parameters()
+            self.simulation.parameters_changed()
         return obs, rewards.astype(np.float32), dones, infos
+
+    def _mask_axes(self) -> tuple[bool, bool]:
+        agent = self.envs[0].action_type.agents_action_types[0]
+        return agent.lateral, agent.longitudinal
+
+    def _observe(self, state: terms.State) -> np.ndarray:
+        observation_type = self.envs[0].observation_type
+        if self.envs[0].config["intention"] is None:
+            return observation_type.observe_batch(state)
+        base, rows = terms.observation(state, observation_type.layout, self.envs[0].PERCEPTION_DISTANCE,
+                                       observation_type.see_behind)  # fmt: skip
+        kinematics = state.kinematics()
+        return np.stack([env.observation_type.with_intention(state, base[k], rows[k], self.vehicles, kinematics)
+                         for k, env in enumerate(self.envs)])  # fmt: skip
 
     def _episode_info(self, k: int) -> dict[str, float | int]:
         rewards = self._episode_rewards[k]
         return {"r": round(sum(rewards), 6), "l": len(rewards), "t": round(time.time() - self._episode_start[k], 6)}
-
-    def _meta_actions(self, actions: np.ndarray) -> None:
-        for k, env in enumerate(self.envs):
-            agents = env.action_type.agents_action_types
-            if type(env.action_type) is not MultiAgentAction or any(type(a) is not DiscreteMetaAction for a in agents):
-                raise TypeError(
-                    f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}"
-                )
-            names = [agent.actions[int(a)] for agent, a in zip(agents, actions[k])]
-            cs.apply_meta_actions(self.F, self.I, self.G, self.egos[k].tolist(), self.controlled[k], names)
-
-    def _collide(self, pairs: np.ndarray, dt: float) -> None:
-        cs.collide(self.vehicles, self.F, self.I, self.Q, pairs, dt, self.fma_dot)
-
-    def _observe(self) -> np.ndarray:
-        env = self.envs[0]
-        return cs.observe_agents(self.F, self.Q, self.I, self.G, self.starts, self.egos, env.layout,
-                                 env.PERCEPTION_DISTANCE, env.config["see_behind"])  # fmt: skip
-
-    def _rewards(self) -> tuple[np.ndarray, np.ndarray]:
-        return cs.agent_rewards(self.F, self.I, self.G, self.egos, self.envs[0].config)
-
-    def _masks(self) -> np.ndarray:
-        agent = self.envs[0].action_type.agents_action_types[0]
-        return cs.action_masks(self.F, self.I, self.G, self.egos, self.controlled, agent.lateral, agent.longitudinal)
 
     def close(self) -> None:
         for env in self.envs:
@@ -257,7 +254,7 @@ def warm_up() -> bool:
 
     ``scripts/setup.sh`` calls it so that the first env of a fresh install does not pay the compile.
     """
-    if not cs.compiled_available()[0]:
+    if not compiled_available()[0]:
         return False
     venv = BatchedHighwayVecEnv("sparse", 1, config={"duration": 2}, seed=0)
     venv.reset()

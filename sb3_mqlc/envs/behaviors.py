@@ -10,19 +10,16 @@ from __future__ import annotations
 
 from highway_env.vehicle.behavior import IDMVehicle
 
-from sb3_mqlc.envs.fast_sim import FastIDMMixin
 
-
-class ConservativeVehicle(FastIDMMixin, IDMVehicle):
+class ConservativeVehicle(IDMVehicle):
     """B-GAP's conservative driver: highway-env's IDMVehicle defaults, unchanged.
 
-    :class:`FastIDMMixin` gives all three driver types the bit-identical fast code paths of
-    :mod:`sb3_mqlc.envs.fast_sim` on a :class:`~sb3_mqlc.envs.fast_sim.FastRoad`
-    (``simulation="fast"``); on a plain highway-env ``Road`` they run highway-env's own code.
+    All three driver types are plain highway-env ``IDMVehicle`` s that change only parameters, so
+    the compiled core (:mod:`sb3_mqlc.envs.compiled.behavior`) runs their rules as IDMVehicle's.
     """
 
 
-class AggressiveVehicle(FastIDMMixin, IDMVehicle):
+class AggressiveVehicle(IDMVehicle):
     """B-GAP's ``AggressiveCar``: hard acceleration, short gaps, impolite, quick lane changes."""
 
     ACC_MAX = 9.0  # [m/s2]

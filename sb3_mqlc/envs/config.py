@@ -18,6 +18,7 @@ Cross-field rules:
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -26,9 +27,28 @@ from highway_env.vehicle.kinematics import Vehicle
 from sb3_mqlc.common.validation import check_bool, check_choice, check_float, check_int, check_pair
 from sb3_mqlc.intent.weights import validate_intention
 
-SIMULATIONS = ("compiled", "fast", "reference")
-"""``config["simulation"]``: the compiled core, the pure-Python fast paths (both bit-identical to
-highway-env), or highway-env's own code (docs/performance.md)."""
+SIMULATIONS = ("compiled", "reference")
+"""``config["simulation"]``: the compiled core (:mod:`sb3_mqlc.envs.compiled`, bit-identical to
+highway-env) or highway-env's own code (docs/performance.md)."""
+
+RETIRED_SIMULATIONS = {"fast": "compiled"}
+"""Retired ``simulation`` values and the one that gives their numbers (``"fast"``, the pure-Python
+paths, was bit-identical to ``"compiled"``): the commands of older results keep working, with a warning."""
+
+
+def retire_simulation(config: dict[str, Any]) -> dict[str, Any]:
+    """``config`` with a retired ``simulation`` value replaced (a ``FutureWarning`` says so)."""
+    name = config.get("simulation")
+    if not isinstance(name, str) or name not in RETIRED_SIMULATIONS:
+        return config
+    new = RETIRED_SIMULATIONS[name]
+    warnings.warn(
+        f"config['simulation'] = {name!r} is retired; {new!r} gives the same numbers and runs instead",
+        FutureWarning,
+        stacklevel=3,
+    )
+    return {**config, "simulation": new}
+
 
 MAX_CONTROLLED_VEHICLES = 30
 MAX_VEHICLES_COUNT = 200

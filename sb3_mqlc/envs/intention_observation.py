@@ -1,7 +1,7 @@
 """The kinematic observation with intention features (F = 7): env-side glue of ``sb3_mqlc.intent``.
 
-It picks each ego's observed vehicles exactly as the base observation does
-(:func:`~sb3_mqlc.envs.observation.neighbour_rows`), hands their identities (:func:`vehicle_key`) and
+It takes each ego's observed vehicles from the base observation
+(:func:`~sb3_mqlc.envs.terms.observation`), hands their identities (:func:`vehicle_key`) and
 world states to :class:`~sb3_mqlc.intent.features.IntentionFeatures`, and appends the normalised
 predictions as ``pred_x, pred_y``. A new instance is built on every reset (highway-env calls
 ``define_spaces`` there), so histories never outlive an episode.
@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sb3_mqlc.common.obs_layout import ObservationLayout
-from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation, neighbour_rows, vehicle_states
+from sb3_mqlc.envs import terms
+from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.intent.features import IntentionFeatures
 from sb3_mqlc.intent.predictors import TrajectoryPredictor
 
@@ -66,21 +67,32 @@ class IntentionKinematicsObservation(MultiAgentKinematicsObservation):
             predictor, layout, agents, history_length, dt=1.0 / env.config["policy_frequency"]
         )
 
-    def observe(self) -> np.ndarray:
-        base = super().observe()
-        vehicles = self.env.road.vehicles
-        positions, velocities = vehicle_states(vehicles)
-        index = {id(v): i for i, v in enumerate(vehicles)}
+    def observe(self, state: terms.State | None = None) -> np.ndarray:
+        state = self.env.state() if state is None else state
+        base, rows = terms.observation(state, self.layout, self.env.PERCEPTION_DISTANCE, self.see_behind)
+        road = self.env.road
+        vehicles = getattr(road, "packed", None) or list(road.vehicles)  # the objects of the state's records
+        return self.with_intention(state, base[0], rows[0], vehicles)
+
+    def with_intention(
+        self,
+        state: terms.State,
+        base: np.ndarray,
+        rows: np.ndarray,
+        vehicles: list[Vehicle],
+        kinematics: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """``(N, V, 7)``: ``base`` ``(N, V, 5)`` of this env with the predictions of the vehicles each agent
+        observes (``rows`` ``(N, V)``: their indices in ``state``, ego first, -1 for none; ``vehicles``:
+        the objects of the records, whose :func:`vehicle_key` s key the histories; ``kinematics``:
+        ``state.kinematics()`` if already computed)."""
+        positions, velocities = state.kinematics() if kinematics is None else kinematics
         ids, pos, vel = [], [], []
-        for ego in self.env.controlled_vehicles:
-            ego_index = index[id(ego)]
-            rows = neighbour_rows(
-                ego_index, ego, positions, self.env.PERCEPTION_DISTANCE, self.layout.vehicles_count - 1, self.see_behind
-            )
-            rows = np.concatenate([[ego_index], rows]).astype(int)
-            ids.append([vehicle_key(self.env.road, vehicles[r]) for r in rows])
-            pos.append(positions[rows])
-            vel.append(velocities[rows])
+        for agent_rows in rows:
+            seen = agent_rows[agent_rows >= 0]
+            ids.append([vehicle_key(self.env.road, vehicles[c]) for c in seen.tolist()])
+            pos.append(positions[seen])
+            vel.append(velocities[seen])
         step = int(round(self.env.time * self.env.config["policy_frequency"]))
         pred = self.intention.observe(step, ids, pos, vel)
         return np.concatenate([base, pred.astype(np.float32)], axis=-1)

@@ -7,6 +7,7 @@ vehicle (stock highway-v0 looks only at the first) and returns one ``Box(N, V, F
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -15,23 +16,21 @@ from highway_env import utils
 from highway_env.envs.common.action import DiscreteMetaAction, MultiAgentAction
 from highway_env.envs.highway_env import HighwayEnv
 from highway_env.road.road import Road, RoadNetwork
-from highway_env.vehicle.controller import ControlledVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
 from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.common.obs_layout import ObservationLayout
 from sb3_mqlc.common.validation import check_choice
+from sb3_mqlc.envs import terms
 from sb3_mqlc.envs.behaviors import driver_mix
-from sb3_mqlc.envs.compiled_sim import CompiledRoad, compiled_available, warn_fallback
+from sb3_mqlc.envs.compiled import CompiledRoad, action_codes, compiled_available
+from sb3_mqlc.envs.compiled.objects import lane_table, pack_vehicles
 from sb3_mqlc.envs.config import SIMULATIONS, check_joint_action, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
-from sb3_mqlc.envs.fast_sim import FastRoad, fast_variant, fast_vehicle_factory
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
 from sb3_mqlc.envs.presets import PRESETS, resolve_config
+from sb3_mqlc.envs.terms import TERMINATIONS, State
 from sb3_mqlc.intent.weights import resolve_predictor
-
-TERMINATIONS = ("any", "first")
-"""``config["termination"]``: any AV's crash ends the episode, or only the first AV's (the authors' code)."""
 
 
 class MultiAgentHighwayEnv(HighwayEnv):
@@ -76,7 +75,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
                 "very_aggressive_share": 0.5,
                 "initial_speed_range": [20.0, 30.0],
                 "speed_limit": None,
-                "simulation": "compiled",  # "compiled" (compiled_sim) | "fast" (fast_sim) | "reference" (stock)
+                "simulation": "compiled",  # "compiled" (sb3_mqlc.envs.compiled) | "reference" (highway-env's code)
                 "termination": "any",  # "any" AV's crash ends the episode | "first": only AV 0's (authors' code)
                 "road_length": 10000.0,
                 "duration": 40,
@@ -139,7 +138,7 @@ class MultiAgentHighwayEnv(HighwayEnv):
         network = RoadNetwork.straight_road_network(
             self.config["lanes_count"], length=self.config["road_length"], speed_limit=self.config["speed_limit"]
         )
-        road_class = {"compiled": CompiledRoad, "fast": FastRoad, "reference": Road}[self.simulation]
+        road_class = {"compiled": CompiledRoad, "reference": Road}[self.simulation]
         self.road = road_class(
             network=network, np_random=self.np_random, record_history=self.config["show_trajectories"]
         )
@@ -151,9 +150,6 @@ class MultiAgentHighwayEnv(HighwayEnv):
         )
         drivers = [drivers[i] for i in self.np_random.permutation(len(drivers))]
         vehicle_class = self.action_type.vehicle_class
-        if self.simulation == "fast":  # same classes on bit-identical fast code paths
-            drivers = [fast_variant(d) for d in drivers]
-            vehicle_class = fast_vehicle_factory(vehicle_class)
         per_controlled = utils.near_split(self.config["vehicles_count"], num_bins=self.config["controlled_vehicles"])
         self.controlled_vehicles = []
         for others in per_controlled:
@@ -176,14 +172,14 @@ class MultiAgentHighwayEnv(HighwayEnv):
 
     @property
     def simulation(self) -> str:
-        """The simulation that runs: ``config["simulation"]``, or ``"fast"`` where the compiled core
-        is unavailable on this machine (Numba missing or a primitive differing; a warning says so)."""
+        """The simulation that runs: ``config["simulation"]``, or ``"reference"`` where the compiled core
+        is not exact on this machine (a primitive differing from NumPy's; a warning says so)."""
         mode = self.config["simulation"]
         if mode == "compiled":
             ok, reason = compiled_available()
             if not ok:
                 warn_fallback(reason)
-                return "fast"
+                return "reference"
         return mode
 
     def _initial_speed(self) -> float:
@@ -193,36 +189,36 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         obs, info = super().reset(seed=seed, options=options)
         info["action"] = None  # highway-env puts an unseeded random sample here
-        self._hand_out()
         return obs, info
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """highway-env's ``AbstractEnv.step`` on the validated joint action (hooks below)."""
-        result = super().step(self._joint_action(action))
-        self._hand_out()
-        return result
-
-    def _hand_out(self) -> None:
-        """The vehicle objects may be read or edited now: the compiled core rereads them at the next step."""
-        if isinstance(self.road, CompiledRoad):
-            self.road.fresh = False
-
-    @property
-    def _arrays_fresh(self) -> bool:
-        return isinstance(self.road, CompiledRoad) and self.road.fresh
 
     def _reset(self) -> None:
         super()._reset()
-        self._agent_rewards: np.ndarray | None = None
         if isinstance(self.road, CompiledRoad):
             self.road.pack(self.controlled_vehicles)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """highway-env's ``AbstractEnv.step`` on the validated joint action, every term read from one
+        :class:`~sb3_mqlc.envs.terms.State` (the compiled core's arrays, or the objects packed once)."""
+        joint = self._joint_action(action)
+        if self.road is None or self.vehicle is None:
+            raise NotImplementedError("The road and vehicle must be initialized in the environment implementation")
+        self.time += 1 / self.config["policy_frequency"]
+        self._simulate(joint)
+        state = self._state(refresh=False)  # the arrays were just synced with the objects
+        obs = self.observation_type.observe(state)
+        rewards = terms.agent_rewards(state, self.config)[0]
+        terminated = bool(terms.terminated(state, self.config)[0])
+        truncated = self._is_truncated()
+        info = self._state_info(state, joint, rewards)
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(rewards.sum()), terminated, truncated, info
 
     def _simulate(self, action: Any = None) -> None:
         """``AbstractEnv._simulate``: meta-actions at the first frame of a policy step, then the substeps."""
         if not isinstance(self.road, CompiledRoad):
             return super()._simulate(action)
-        if not self.road.fresh:
-            self.road.refresh()
+        self.road.refresh()  # the objects may have been read or edited since the last step
         frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
         dt = 1 / self.config["simulation_frequency"]
         rendering = self.viewer is not None and bool(getattr(self, "enable_auto_render", False))
@@ -235,48 +231,51 @@ class MultiAgentHighwayEnv(HighwayEnv):
         if first:
             self.road.simulate(first, dt, after_frame if rendering else None)
         if action is not None and not self.config["manual_control"]:
-            agents = getattr(self.action_type, "agents_action_types", [])
-            if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
-                self.road.meta_actions([agent.actions[int(a)] for agent, a in zip(agents, action)])
-            else:
-                self.action_type.act(action)
-                self.road.pull_targets()
+            self._meta_actions(action)
         self.road.simulate(frames - first, dt, after_frame if rendering else None)
         self.steps += frames
         self.enable_auto_render = False
 
+    def _meta_actions(self, action: Any) -> None:
+        agents = getattr(self.action_type, "agents_action_types", [])
+        if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
+            codes = np.array([action_codes(agent.actions)[int(a)] for agent, a in zip(agents, action)])
+            target_speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in self.controlled_vehicles])
+            self.road.meta_actions(codes, target_speeds)
+        else:  # other action types: highway-env's own act on the objects, then reread them
+            self.road.sync()
+            self.action_type.act(action)
+            self.road.refresh()
+
     def _joint_action(self, action: Any) -> tuple[int, ...]:
         return check_joint_action(action, self.config["controlled_vehicles"], N_ACTIONS)
 
-    # --- reward, termination, info ---------------------------------------------------------------
-    def vehicle_reward(self, vehicle: Vehicle) -> float:
-        """highway-env's normalised reward of ``vehicle`` (HighwayEnv._reward, for any vehicle)."""
-        lanes = self.road.network.all_side_lanes(vehicle.lane_index)
-        lane = vehicle.target_lane_index[2] if isinstance(vehicle, ControlledVehicle) else vehicle.lane_index[2]
-        forward_speed = vehicle.speed * np.cos(vehicle.heading)
-        scaled_speed = utils.lmap(forward_speed, self.config["reward_speed_range"], [0, 1])
-        terms = {
-            "collision_reward": float(vehicle.crashed),
-            "right_lane_reward": lane / max(len(lanes) - 1, 1),
-            "high_speed_reward": np.clip(scaled_speed, 0, 1),
-            "on_road_reward": float(vehicle.on_road),
-        }
-        reward = sum(self.config.get(name, 0) * value for name, value in terms.items())
-        if self.config["normalize_reward"]:
-            best = self.config["high_speed_reward"] + self.config["right_lane_reward"]
-            reward = utils.lmap(reward, [self.config["collision_reward"], best], [0, 1])
-        return float(reward * terms["on_road_reward"])
+    # --- the env terms (sb3_mqlc.envs.terms) -------------------------------------------------------
+    def state(self) -> State:
+        """The current state of the road as arrays (:class:`~sb3_mqlc.envs.terms.State`, one env), read
+        from the vehicle objects (edits to them count)."""
+        return self._state(refresh=True)
+
+    def _state(self, refresh: bool) -> State:
+        road = self.road
+        if isinstance(road, CompiledRoad):
+            if refresh:
+                road.refresh()
+            return State(road.records, road.lanes, road.simulation.starts, road.agents)
+        vehicles = list(road.vehicles)  # reference: the objects packed into records, once per call
+        records = pack_vehicles(vehicles, simulated=False)
+        position = {id(v): n for n, v in enumerate(vehicles)}
+        agents = np.array([[position[id(v)] for v in self.controlled_vehicles]], dtype=np.int64).reshape(1, -1)
+        return State(records, lane_table(road)[1], np.array([0, len(vehicles)], dtype=np.int64), agents)
 
     def agent_rewards(self) -> np.ndarray:
-        """``(N,)`` reward r_i of every controlled vehicle; the step reward is their sum."""
-        if self._arrays_fresh:
-            return self.road.rewards(self.config)[0][0]
-        return np.array([self.vehicle_reward(v) for v in self.controlled_vehicles], dtype=np.float64)
+        """``(N,)`` reward r_i of every controlled vehicle (:func:`~sb3_mqlc.envs.terms.agent_rewards`);
+        the step reward is their sum."""
+        return terms.agent_rewards(self.state(), self.config)[0]
 
     def _reward(self, action: Any) -> float:
-        """The step reward: the sum of the agents' rewards (kept for ``info["agent_rewards"]``)."""
-        rewards = self._agent_rewards = self.agent_rewards()
-        return float(rewards.sum())
+        """The step reward: the sum of the agents' rewards."""
+        return float(self.agent_rewards().sum())
 
     def _is_terminated(self) -> bool:
         """The episode ends when any controlled vehicle crashes (or leaves the road, if configured).
@@ -284,27 +283,42 @@ class MultiAgentHighwayEnv(HighwayEnv):
         With ``termination="first"`` only the first controlled vehicle counts, as in the authors' code
         (its ``_is_terminal`` tests ``self.vehicle.crashed``); crashed AVs then stay on the road, stopping.
         """
-        ending = self.controlled_vehicles if self.config["termination"] == "any" else self.controlled_vehicles[:1]
-        offroad = self.config["offroad_terminal"] and any(not v.on_road for v in ending)
-        return bool(any(v.crashed for v in ending) or offroad)
+        return bool(terms.terminated(self.state(), self.config)[0])
 
     def action_mask(self) -> np.ndarray:
         """``(N, 5)`` bool: which meta-actions are available to each controlled vehicle now."""
+        return self._action_mask(self.state())
+
+    def _action_mask(self, state: State) -> np.ndarray:
         agents = self.action_type.agents_action_types
-        if self._arrays_fresh and all(type(a) is DiscreteMetaAction for a in agents):
-            return self.road.masks(agents[0].lateral, agents[0].longitudinal)[0]
+        if all(type(a) is DiscreteMetaAction for a in agents):
+            sizes = {v.target_speeds.size for v in self.controlled_vehicles}
+            if len(sizes) != 1:
+                raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
+            return terms.action_masks(state, sizes.pop(), agents[0].lateral, agents[0].longitudinal)[0]
         mask = np.zeros((len(self.controlled_vehicles), N_ACTIONS), dtype=bool)
-        for i, agent_action in enumerate(self.action_type.agents_action_types):
+        for i, agent_action in enumerate(agents):
             mask[i, agent_action.get_available_actions()] = True
         return mask
 
-    def _info(self, obs: np.ndarray, action: Any = None) -> dict:
-        info = {
-            "speeds": np.array([v.speed for v in self.controlled_vehicles], dtype=np.float64),
-            "crashed": np.array([v.crashed for v in self.controlled_vehicles], dtype=bool),
-            "action_mask": self.action_mask(),
-            "action": action,
-        }
-        if getattr(self, "_agent_rewards", None) is not None:  # after _reward, as in intersection_env
-            info["agent_rewards"], self._agent_rewards = self._agent_rewards, None
+    def _state_info(self, state: State, action: Any, rewards: np.ndarray | None) -> dict:
+        speeds, crashed = terms.agent_infos(state)
+        info = {"speeds": speeds[0].astype(np.float64), "crashed": crashed[0], "action_mask": self._action_mask(state),
+                "action": action}  # fmt: skip
+        if rewards is not None:
+            info["agent_rewards"] = rewards
         return info
+
+    def _info(self, obs: np.ndarray, action: Any = None) -> dict:
+        """The info of a reset (highway-env's ``reset`` calls it; a step builds its own, with the rewards)."""
+        return self._state_info(self.state(), action, None)
+
+
+def warn_fallback(reason: str) -> None:
+    """Say once per reason that ``simulation="compiled"`` runs highway-env's own code instead."""
+    if reason not in _WARNED:
+        _WARNED.add(reason)
+        warnings.warn(f"simulation='compiled' falls back to 'reference': {reason}", RuntimeWarning, stacklevel=3)
+
+
+_WARNED: set[str] = set()

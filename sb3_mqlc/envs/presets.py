@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from sb3_mqlc.envs.config import retire_simulation
 from sb3_mqlc.envs.scenarios import SCENARIOS, scenario_config
 
 _PAPER_COMMON: dict[str, Any] = {
@@ -77,6 +78,6 @@ def resolve_config(scenario: str, config: dict[str, Any] | None = None) -> dict[
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
     :param config: user overrides, possibly holding ``"preset"``
     """
-    user = dict(config or {})
+    user = retire_simulation(dict(config or {}))
     preset = user.get("preset", "default")
     return {**scenario_config(scenario), **preset_config(preset, scenario), **user, "preset": preset}

@@ -30,6 +30,8 @@ def assert_infos_equal(expected: list[dict], got: list[dict], where: str) -> Non
         ("sparse", {"duration": 6}),
         ("normal", {"duration": 5, "aggressive_ratio": 1.0}),
         ("normal", {"duration": 8, "aggressive_ratio": 1.0, "termination": "first"}),  # the authors' rule
+        ("normal", {"duration": 5, "intention": "constant_velocity"}),  # pred_x, pred_y from the histories
+        ("sparse", {"duration": 4, "intention": "gcn_gru", "lanes_count": 3}),  # the paper's predictor
     ],
 )
 def test_batched_matches_single_envs(scenario, config):
@@ -70,8 +72,8 @@ def test_batched_seeds_and_errors():
         venv.step(np.ones((3, 2), dtype=np.int64))
     with pytest.raises(ValueError, match=r"\[0, 5\)"):
         venv.step(np.full((2, 2), 7))
-    with pytest.raises(ValueError, match="intention"):
-        BatchedHighwayVecEnv("sparse", config={"intention": "constant_velocity"})
+    with pytest.raises(ValueError, match="show_trajectories"):
+        BatchedHighwayVecEnv("sparse", config={"show_trajectories": True})
     with pytest.raises(ValueError, match="simulation"):
         BatchedHighwayVecEnv("sparse", config={"simulation": "reference"})
     with pytest.raises(ValueError, match="n_envs"):

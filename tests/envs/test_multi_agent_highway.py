@@ -38,8 +38,9 @@ def stock_reward_of(env: MultiAgentHighwayEnv, vehicle) -> float:
         env.controlled_vehicles = saved
 
 
-def test_reward_matches_highway_env_formula_at_constructed_state():
-    env = MultiAgentHighwayEnv(scenario="normal", config={"duration": 5})
+@pytest.mark.parametrize("simulation", ["compiled", "reference"])
+def test_reward_matches_highway_env_formula_at_constructed_state(simulation):
+    env = MultiAgentHighwayEnv(scenario="normal", config={"duration": 5, "simulation": simulation})
     env.reset(seed=0)
     fast, crashed, slow = env.controlled_vehicles
     fast.target_lane_index = fast.lane_index[:2] + (5,)  # rightmost of 6 lanes
@@ -114,8 +115,9 @@ def test_same_seed_same_actions_identical_episode():
     assert not np.array_equal(first[0][0], other[0][0])
 
 
-def test_numpy_observation_equals_highway_env_kinematics_for_every_agent():
-    env = MultiAgentHighwayEnv(scenario="normal", config={"duration": 12})
+@pytest.mark.parametrize("simulation", ["compiled", "reference"])
+def test_numpy_observation_equals_highway_env_kinematics_for_every_agent(simulation):
+    env = MultiAgentHighwayEnv(scenario="normal", config={"duration": 12, "simulation": simulation})
     rng = np.random.default_rng(1)
     for seed in (0, 1):
         obs, _ = env.reset(seed=seed)
@@ -137,14 +139,23 @@ def test_perception_distance_limits_observed_vehicles():
     assert np.all(obs[:, 0, 0] == 1) and np.all(obs[:, 1:, 0] == 0)
 
 
-def test_action_mask_matches_available_actions():
-    env = MultiAgentHighwayEnv(scenario="sparse", config={"duration": 3})
+@pytest.mark.parametrize("simulation", ["compiled", "reference"])
+def test_action_mask_matches_available_actions(simulation):
+    """info["action_mask"] is highway-env's own get_available_actions, step by step (lanes and speed indices)."""
+    env = MultiAgentHighwayEnv(scenario="sparse", config={"duration": 12, "simulation": simulation})
     _, info = env.reset(seed=0)
-    for i, vehicle in enumerate(env.controlled_vehicles):
-        lane = vehicle.lane_index[2]
-        assert info["action_mask"][i, 1]  # IDLE always
-        assert info["action_mask"][i, 0] == (lane > 0)
-        assert info["action_mask"][i, 2] == (lane < 5)
+    rng = np.random.default_rng(4)
+    seen = np.zeros(5, dtype=bool)
+    for _ in range(12):
+        expected = np.zeros_like(info["action_mask"])
+        for i, agent_action in enumerate(env.action_type.agents_action_types):
+            expected[i, agent_action.get_available_actions()] = True
+        np.testing.assert_array_equal(info["action_mask"], expected)
+        seen |= ~expected.all(axis=0)
+        _, _, terminated, truncated, info = env.step(rng.choice([0, 2, 3, 3, 4], size=2))
+        if terminated or truncated:
+            break
+    assert seen[[0, 2]].any() and seen[[3, 4]].any()  # a lane and a speed action were unavailable at times
 
 
 def test_bad_action_is_rejected(tiny_env):

@@ -1,29 +1,36 @@
-"""The fast (sb3_mqlc.envs.fast_sim) and compiled (sb3_mqlc.envs.compiled_sim) simulations reproduce the
-reference one (highway-env's own code) bit for bit."""
+"""The compiled simulation (sb3_mqlc.envs.compiled) reproduces the reference one (highway-env's own code)
+bit for bit, on both of its paths: the policy step in one compiled call (where libm equals NumPy here)
+and the staged substep (NumPy's own transcendental calls between the compiled stages)."""
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 import pytest
-from highway_env import utils
 from highway_env.road.lane import SineLane, StraightLane
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.controller import MDPVehicle
 
-from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv, fast_sim
+from sb3_mqlc.envs import SCENARIOS, MultiAgentHighwayEnv
 from sb3_mqlc.envs.behaviors import DRIVER_TYPES
-from sb3_mqlc.envs.compiled_sim import CompiledRoad
-from sb3_mqlc.envs.fast_sim import (
-    PRIMITIVES,
-    FastIDMMixin,
-    FastIDMVehicle,
-    FastMDPVehicle,
-    FastRoad,
-    _surely_apart,
-    _swept_box,
-    fast_variant,
-)
+from sb3_mqlc.envs.compiled import CompiledRoad, behavior, checks, kinematics, simulation
+from sb3_mqlc.envs.compiled.layout import scene
+from sb3_mqlc.envs.compiled.objects import lane_table, pack_vehicles
+
+PATHS = ("one-call", "staged")
+"""The two paths of the compiled core (``Simulation.staged``); on an AVX-512 CPU only "staged" is exact."""
+
+
+@pytest.fixture(params=PATHS)
+def path(request, monkeypatch):
+    """Run the test on each path (the staged one forced by making libm look inexact)."""
+    if request.param == "staged":
+        monkeypatch.setattr(simulation, "libm_exact", lambda: False)
+    elif not checks.libm_exact():
+        pytest.skip("libm differs from NumPy on this CPU: only the staged path is exact here")
+    return request.param
 
 
 def snapshot(env: MultiAgentHighwayEnv) -> dict:
@@ -52,25 +59,26 @@ def fixed_actions(seed: int, n: int, steps: int) -> np.ndarray:
     return np.where(rng.random((steps, n)) < 0.85, 1, rng.integers(0, 5, (steps, n)))
 
 
-MODES = ("fast", "compiled")
+MODES = ("compiled",)
 """The simulations compared with ``"reference"`` (highway-env's own code) step by step."""
 
 
-def run_pair(scenario: str, seed: int, config: dict) -> int:
-    """Step reference, fast and compiled envs with the same actions; assert equality at every policy step."""
+def run_pair(scenario: str, seed: int, config: dict, actions: np.ndarray | None = None) -> int:
+    """Step reference and compiled envs with the same actions (default :func:`fixed_actions`); assert
+    equality at every policy step; return the number of steps run."""
     ref = MultiAgentHighwayEnv(scenario, config={**config, "simulation": "reference"})
     others = {mode: MultiAgentHighwayEnv(scenario, config={**config, "simulation": mode}) for mode in MODES}
     obs_ref, _ = ref.reset(seed=seed)
     assert type(ref.road) is Road
-    for mode, road_class in (("fast", FastRoad), ("compiled", CompiledRoad)):
-        assert mode not in others or isinstance(others[mode].road, road_class)
+    assert isinstance(others["compiled"].road, CompiledRoad)
     for mode, env in others.items():
         obs, _ = env.reset(seed=seed)
         assert np.array_equal(obs_ref, obs), mode
         assert_same(snapshot(ref), snapshot(env), f"{mode} reset")
     n = ref.config["controlled_vehicles"]
     steps = int(ref.config["duration"] * ref.config["policy_frequency"])
-    for t, action in enumerate(fixed_actions(seed, n, steps)):
+    actions = fixed_actions(seed, n, steps) if actions is None else actions
+    for t, action in enumerate(actions):
         o_r, r_r, term_r, trunc_r, info_r = ref.step(action)
         for mode, env in others.items():
             o_f, r_f, term_f, trunc_f, info_f = env.step(action)
@@ -88,17 +96,26 @@ def run_pair(scenario: str, seed: int, config: dict) -> int:
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_fast_matches_reference(scenario, seed):
+def test_compiled_matches_reference(scenario, seed, path):
     run_pair(scenario, seed, {"duration": 12})
 
 
-def test_fast_matches_reference_edge_cases():
+def test_compiled_matches_reference_edge_cases(path):
     """A speed limit (IDM's target-speed clip), and a short road that everyone drives past."""
     run_pair("normal", 5, {"duration": 15, "speed_limit": 30, "road_length": 600.0})
 
 
-def test_fast_matches_reference_all_aggressive():
+def test_compiled_matches_reference_all_aggressive(path):
     run_pair("dense", 7, {"duration": 10, "aggressive_ratio": 1.0})
+
+
+def test_compiled_matches_reference_with_highway_envs_collision_test(monkeypatch):
+    """Where the compiled polygon test differs from highway-env's, the pairs go through the objects: same bits."""
+    how = {**checks.compiled_primitives(), "collision": "highway-env"}
+    monkeypatch.setattr(simulation, "compiled_primitives", lambda: how)
+    actions = np.random.default_rng(11).integers(0, 5, (10, 5))  # random lane changes: a crash at step 2
+    steps = run_pair("dense", 11, {"duration": 10, "aggressive_ratio": 1.0}, actions)
+    assert steps < 10  # the episode ended on a crash: the collision test ran on real contacts
 
 
 @pytest.mark.parametrize(
@@ -119,12 +136,12 @@ def test_fast_matches_reference_all_aggressive():
         ("sparse", 23, {"duration": 6, "initial_speed_range": [5.0, 40.0], "speed_limit": 20}),
     ],
 )  # fmt: skip
-def test_fast_matches_reference_other_configs(scenario, seed, config):
+def test_compiled_matches_reference_other_configs(scenario, seed, config, path):
     """Reward settings, fewer lanes, see_behind, 3 decisions per second, initial speeds of 5-40 m/s."""
     run_pair(scenario, seed, config)
 
 
-def test_fast_matches_reference_with_trajectories_and_intention():
+def test_compiled_matches_reference_with_trajectories_and_intention(path):
     """show_trajectories (vehicle histories) and an intention predictor fed by the trajectories."""
     run_pair("normal", 3, {"duration": 5, "show_trajectories": True, "intention": "constant_velocity"})
 
@@ -133,92 +150,80 @@ def test_simulation_option():
     assert MultiAgentHighwayEnv.default_config()["simulation"] == "compiled"
     with pytest.raises(ValueError, match="simulation"):
         MultiAgentHighwayEnv("sparse", config={"simulation": "warp"})
-    env = MultiAgentHighwayEnv("sparse", config={"duration": 2})
-    env.reset(seed=0)
-    assert isinstance(env.road, CompiledRoad)  # highway-env's own vehicle classes, simulated on arrays
-    assert all(type(v) is MDPVehicle for v in env.controlled_vehicles)
-    assert all(type(v) in DRIVER_TYPES.values() for v in env.road.vehicles if v not in env.controlled_vehicles)
-    fast = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "fast"})
-    fast.reset(seed=0)
-    assert all(type(v) is FastMDPVehicle for v in fast.controlled_vehicles)
-    humans = [v for v in fast.road.vehicles if v not in fast.controlled_vehicles]
-    assert all(type(v) in DRIVER_TYPES.values() for v in humans)
-    ref = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "reference"})
-    ref.reset(seed=0)
-    assert all(type(v) is MDPVehicle for v in ref.controlled_vehicles)
-    assert all(type(v) in DRIVER_TYPES.values() for v in ref.road.vehicles if v not in ref.controlled_vehicles)
+    for mode, road_class in (("compiled", CompiledRoad), ("reference", Road)):
+        env = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": mode})
+        env.reset(seed=0)
+        assert type(env.road) is road_class and env.simulation == mode
+        assert all(type(v) is MDPVehicle for v in env.controlled_vehicles)  # highway-env's own classes
+        humans = [v for v in env.road.vehicles if v not in env.controlled_vehicles]
+        assert all(type(v) in DRIVER_TYPES.values() for v in humans)
+        bases = {c for v in humans for c in type(v).__mro__} - set(DRIVER_TYPES.values()) - {object, abc.ABC}
+        assert all(c.__module__.startswith("highway_env.") for c in bases)  # plain highway-env subclasses
 
 
-def test_compiled_falls_back_to_fast_with_a_warning(monkeypatch):
-    """Where Numba is missing or a primitive differs, "compiled" runs the fast path and says so."""
-    from sb3_mqlc.envs import compiled_sim, multi_agent_highway
+def test_retired_fast_simulation_runs_compiled_with_a_warning():
+    """Older results' commands said simulation="fast" (bit-identical to "compiled"): they still run, and say so."""
+    with pytest.warns(FutureWarning, match="'fast' is retired; 'compiled' gives the same numbers"):
+        env = MultiAgentHighwayEnv("sparse", config={"duration": 2, "simulation": "fast"})
+    assert env.config["simulation"] == "compiled"
 
-    monkeypatch.setattr(multi_agent_highway, "compiled_available", lambda: (False, "test: no numba"))
-    monkeypatch.setattr(compiled_sim, "_WARNED", set())
-    with pytest.warns(RuntimeWarning, match="falls back to 'fast': test: no numba"):
+
+def test_compiled_falls_back_to_reference_with_a_warning(monkeypatch):
+    """Where a primitive differs from NumPy's, "compiled" runs highway-env's own code and says so."""
+    from sb3_mqlc.envs import multi_agent_highway
+
+    monkeypatch.setattr(multi_agent_highway, "compiled_available", lambda: (False, "test: sin differs"))
+    monkeypatch.setattr(multi_agent_highway, "_WARNED", set())
+    with pytest.warns(RuntimeWarning, match="falls back to 'reference': test: sin differs"):
         env = MultiAgentHighwayEnv("sparse", config={"duration": 2})
     env.reset(seed=0)
-    assert isinstance(env.road, FastRoad) and env.simulation == "fast"
+    assert type(env.road) is Road and env.simulation == "reference"
 
 
-def test_fast_variants():
-    for cls in DRIVER_TYPES.values():
-        assert issubclass(cls, FastIDMMixin) and fast_variant(cls) is cls
-    assert fast_variant(IDMVehicle) is FastIDMVehicle and fast_variant(MDPVehicle) is FastMDPVehicle
-    assert set(PRIMITIVES) >= {"sin", "cos", "tan", "arctan", "arcsin", "power", "square", "dot"}
-
-
-def test_reference_mode_runs_stock_code(monkeypatch):
-    """With simulation="reference" none of the fast code paths is entered."""
+def test_reference_mode_runs_no_compiled_simulation(monkeypatch):
+    """With simulation="reference" the vehicles move by highway-env's code only (the terms read packed arrays)."""
 
     def boom(*args, **kwargs):
-        raise AssertionError("fast code path used in reference mode")
+        raise AssertionError("compiled simulation used in reference mode")
 
-    for name in ("_steer", "_is_reachable"):
-        monkeypatch.setattr(fast_sim.FastControlledMixin, name, boom)
-    monkeypatch.setattr(fast_sim, "_surely_apart", boom)
-    monkeypatch.setattr(fast_sim, "_wrap_to_pi", boom)
-    monkeypatch.setattr(fast_sim, "_pow", boom)
-    monkeypatch.setattr(fast_sim, "_square", boom)
+    monkeypatch.setattr(simulation.Simulation, "simulate", boom)
     env = MultiAgentHighwayEnv("normal", config={"duration": 3, "simulation": "reference"})
     env.reset(seed=0)
     for _ in range(3):
         env.step(np.array([1, 0, 2]))
-    with pytest.raises(AssertionError, match="fast code path"):
-        fast_env = MultiAgentHighwayEnv("normal", config={"duration": 3, "simulation": "fast"})
-        fast_env.reset(seed=0)
-        fast_env.step(np.array([1, 0, 2]))
+    compiled = MultiAgentHighwayEnv("normal", config={"duration": 3})
+    compiled.reset(seed=0)
+    with pytest.raises(AssertionError, match="compiled simulation used"):
+        compiled.step(np.array([1, 0, 2]))
 
 
-def random_scene(seed: int, count: int = 30) -> FastRoad:
+def random_scene(seed: int, count: int = 30) -> tuple[Road, object]:
+    """A road of ``count`` IDM vehicles at random places (on and between lanes) and its compiled scene."""
     rng = np.random.default_rng(seed)
-    road = FastRoad(
+    road = Road(
         RoadNetwork.straight_road_network(6, length=500.0, speed_limit=None), np_random=np.random.RandomState(seed)
     )
     for _ in range(count):
         x = float(rng.uniform(-10, 520))
         y = float(rng.choice([rng.uniform(-3, 23), 4.0 * rng.integers(0, 6), 2.0 + 4.0 * rng.integers(0, 5)]))
-        heading = float(rng.normal(0, 0.1))
-        v = fast_variant(IDMVehicle)(road, [x, y], heading, float(rng.uniform(0, 40)))
-        road.vehicles.append(v)
-    return road
+        road.vehicles.append(IDMVehicle(road, [x, y], float(rng.normal(0, 0.1)), float(rng.uniform(0, 40))))
+    starts = np.array([0, count], dtype=np.int64)
+    return road, scene(pack_vehicles(road.vehicles), lane_table(road)[1], starts, False)
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_neighbour_vehicles_match_stock(seed):
-    road = random_scene(seed)
-    road._members = road._lane_members()
-    lanes = [(road.network.graph["0"]["1"], i) for i in range(6)]
-    for v in road.vehicles:
-        for _, i in lanes:
-            index = ("0", "1", i)
-            assert road.neighbour_vehicles(v, index) == Road.neighbour_vehicles(road, v, index)
-        assert road.neighbour_vehicles(v) == Road.neighbour_vehicles(road, v)
+    road, s = random_scene(seed)
+    for n, v in enumerate(road.vehicles):
+        for lane in range(6):
+            front, rear = road.neighbour_vehicles(v, ("0", "1", lane))
+            expected = tuple(-1 if u is None else road.vehicles.index(u) for u in (front, rear))
+            assert behavior.neighbour_vehicles(s, n, lane) == expected
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_collision_filter_never_skips_a_stock_collision(seed):
-    """Pairs the filter calls apart are ones the stock SAT test finds neither intersecting nor about to."""
+    """Pairs the filter calls apart are ones highway-env's ``_is_colliding`` finds neither intersecting nor about to."""
     rng = np.random.default_rng(seed)
     road = Road(RoadNetwork.straight_road_network(6, length=500.0))
     dt = 1 / 15
@@ -227,28 +232,31 @@ def test_collision_filter_never_skips_a_stock_collision(seed):
         a = IDMVehicle(road, [100.0, 4.0], float(rng.normal(0, 0.3)), float(rng.uniform(0, 40)))
         offset = rng.uniform([-9, -6], [9, 6])
         b = IDMVehicle(road, a.position + offset, float(rng.normal(0, 0.3)), float(rng.uniform(0, 40)))
-        if _surely_apart(_swept_box(a, dt), _swept_box(b, dt)):
+        s = scene(pack_vehicles([a, b]), lane_table(road)[1], np.array([0, 2], dtype=np.int64), False)
+        if kinematics.surely_apart(s, 0, 1, dt):
             skipped += 1
-            intersecting, will_intersect, _ = utils.are_polygons_intersecting(
-                a.polygon(), b.polygon(), a.velocity * dt, b.velocity * dt
-            )
+            intersecting, will_intersect, _ = a._is_colliding(b, dt)  # the pre-check, then the polygon test
             assert not intersecting and not will_intersect
     assert skipped > 50
 
 
-def test_unsupported_roads_fall_back():
+def test_unsupported_roads_are_refused_naming_the_lane():
     network = RoadNetwork()
     network.add_lane("a", "b", SineLane([0, 0], [100, 0], amplitude=2, pulsation=0.1, phase=0))
-    assert FastRoad(network).fast_lanes is None and not FastRoad(network).fast
+    with pytest.raises(ValueError, match="straight lanes along \\+x, lane \\('a', 'b', 0\\)"):
+        CompiledRoad(network)
     rotated = RoadNetwork()
     rotated.add_lane("a", "b", StraightLane([0, 0], [100, 100]))
-    road = FastRoad(rotated)
-    assert not road.fast
-    v = FastMDPVehicle(road, [10.0, 10.0], 0.7, 20.0)  # runs the stock code paths
-    road.vehicles.append(v)
-    road.act()
-    road.step(1 / 15)
-    assert np.isfinite(v.position).all()
+    with pytest.raises(ValueError, match="straight lanes along"):
+        CompiledRoad(rotated)
+
+
+def test_unsupported_vehicles_are_refused_naming_the_class():
+    road = Road(RoadNetwork.straight_road_network(2, length=100.0))
+    from highway_env.vehicle.kinematics import Vehicle
+
+    with pytest.raises(ValueError, match="got vehicle 0 of class Vehicle; use simulation='reference'"):
+        pack_vehicles([Vehicle(road, [0.0, 0.0])])
 
 
 def test_subproc_vec_env_rollout():
@@ -285,12 +293,10 @@ def test_compiled_rendering_shows_the_current_vehicles():
 
 def test_compiled_collision_test_is_highway_envs():
     """The compiled polygon test gives highway-env's crashes and impacts exactly, on close random pairs."""
-    from sb3_mqlc.envs import compiled_sim
-
-    how = compiled_sim.compiled_primitives()
-    assert how["collision"] in ("numba", "highway-env")  # highway-env's own code where they differ
-    scenes = compiled_sim._collision_scenes(600, 99)
-    matches = [compiled_sim.compiled_collision_matches(a, b, 1 / 15, how["dot"] == "fma") for a, b in scenes]
+    how = checks.compiled_primitives()
+    assert how["collision"] in ("compiled", "highway-env")  # highway-env's own code where they differ
+    scenes = checks.collision_scenes(600, 99)
+    matches = [checks.compiled_collision_matches(a, b, 1 / 15, how["dot"] == "fma") for a, b in scenes]
     assert sum(a.crashed for a, _ in scenes) > 120 and sum(a.impact is not None for a, _ in scenes) > 120
-    if how["collision"] == "numba":
+    if how["collision"] == "compiled":
         assert all(matches)
