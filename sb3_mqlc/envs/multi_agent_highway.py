@@ -28,6 +28,7 @@ from sb3_mqlc.envs.compiled.objects import lane_table, pack_vehicles
 from sb3_mqlc.envs.config import SIMULATIONS, check_joint_action, validate_env_config  # noqa: F401  (SIMULATIONS re-exported)
 from sb3_mqlc.envs.intention_observation import IntentionKinematicsObservation
 from sb3_mqlc.envs.observation import MultiAgentKinematicsObservation
+from sb3_mqlc.envs.placement import random_placement
 from sb3_mqlc.envs.presets import PRESETS, resolve_config
 from sb3_mqlc.envs.terms import TERMINATIONS, State
 from sb3_mqlc.intent.weights import resolve_predictor
@@ -152,23 +153,37 @@ class MultiAgentHighwayEnv(HighwayEnv):
         vehicle_class = self.action_type.vehicle_class
         per_controlled = utils.near_split(self.config["vehicles_count"], num_bins=self.config["controlled_vehicles"])
         self.controlled_vehicles = []
+        self._farthest_x: float | None = None
         for others in per_controlled:
-            placed = Vehicle.create_random(
-                self.road,
-                speed=self._initial_speed(),
-                lane_id=self.config["initial_lane_id"],
-                spacing=self.config["ego_spacing"],
+            speed = self._initial_speed()
+            vehicle = self._place(
+                vehicle_class, speed, self.config["initial_lane_id"], self.config["ego_spacing"], True
             )
-            vehicle = vehicle_class(self.road, placed.position, placed.heading, placed.speed)
             self.controlled_vehicles.append(vehicle)
-            self.road.vehicles.append(vehicle)
+            self._add(vehicle)
             for _ in range(others):
                 driver = drivers.pop()
-                human = driver.create_random(
-                    self.road, speed=self._initial_speed(), spacing=1 / self.config["vehicles_density"]
-                )
+                human = self._place(driver, self._initial_speed(), None, 1 / self.config["vehicles_density"])
                 human.randomize_behavior()
-                self.road.vehicles.append(human)
+                self._add(human)
+
+    def _place(
+        self, vehicle_class: Any, speed: float, lane_id: int | None, spacing: float, agent: bool = False
+    ) -> Vehicle:
+        """A vehicle placed as ``Vehicle.create_random`` places it (highway-env's own code in ``reference``,
+        the same numbers without its O(n) scan otherwise: :mod:`sb3_mqlc.envs.placement`)."""
+        if not isinstance(self.road, CompiledRoad):
+            if agent:  # highway-v0's way: placed as a Vehicle, then built as the agent's class
+                placed = Vehicle.create_random(self.road, speed=speed, lane_id=lane_id, spacing=spacing)
+                return vehicle_class(self.road, placed.position, placed.heading, placed.speed)
+            return vehicle_class.create_random(self.road, speed=speed, lane_id=lane_id, spacing=spacing)
+        position, heading, speed = random_placement(self.road, speed, lane_id, spacing, self._farthest_x)
+        return vehicle_class(self.road, position, heading, speed)
+
+    def _add(self, vehicle: Vehicle) -> None:
+        self.road.vehicles.append(vehicle)
+        x = float(vehicle.position[0])
+        self._farthest_x = x if self._farthest_x is None or x > self._farthest_x else self._farthest_x
 
     @property
     def simulation(self) -> str:
@@ -239,9 +254,12 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def _meta_actions(self, action: Any) -> None:
         agents = getattr(self.action_type, "agents_action_types", [])
         if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
-            codes = np.array([action_codes(agent.actions)[int(a)] for agent, a in zip(agents, action)])
-            target_speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in self.controlled_vehicles])
-            self.road.meta_actions(codes, target_speeds)
+            if getattr(self, "_codes_of", (None,))[0] is not self.action_type:  # once per action type (reset)
+                tables = np.stack([action_codes(agent.actions) for agent in agents])
+                speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in self.controlled_vehicles])
+                self._codes_of = (self.action_type, tables, speeds)
+            _, tables, speeds = self._codes_of
+            self.road.meta_actions(tables[np.arange(len(agents)), np.asarray(action)], speeds)
         else:  # other action types: highway-env's own act on the objects, then reread them
             self.road.sync()
             self.action_type.act(action)

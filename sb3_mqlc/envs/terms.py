@@ -34,12 +34,17 @@ class State(NamedTuple):
     starts: np.ndarray
     agents: np.ndarray
 
+    def velocities(self) -> np.ndarray:
+        """``(M, 2)`` velocities ``speed * [np.cos(heading), np.sin(heading)]`` (``Vehicle.velocity``)."""
+        heading, speed = self.vehicles["heading"], self.vehicles["speed"]
+        out = np.empty((heading.shape[0], 2))
+        np.multiply(speed, np.cos(heading), out=out[:, 0])
+        np.multiply(speed, np.sin(heading), out=out[:, 1])
+        return out
+
     def kinematics(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(M, 2)`` positions and ``(M, 2)`` velocities (``speed * [np.cos(heading), np.sin(heading)]``)."""
-        v = self.vehicles
-        positions = np.stack([v["x"], v["y"]], axis=1)
-        velocities = np.stack([v["speed"] * np.cos(v["heading"]), v["speed"] * np.sin(v["heading"])], axis=1)
-        return positions, velocities
+        """``(M, 2)`` positions and ``(M, 2)`` velocities."""
+        return np.stack([self.vehicles["x"], self.vehicles["y"]], axis=1), self.velocities()
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.vehicles, self.lanes, self.starts
@@ -115,7 +120,7 @@ def observation(
     shape = (*state.agents.shape, layout.vehicles_count)
     out = np.empty((*shape, 5))
     rows = np.empty(shape, dtype=np.int64)
-    _, velocities = state.kinematics()
+    velocities = state.velocities()
     _observe(*state.arrays(), velocities, state.agents, float(perception_distance), bool(see_behind), table, out, rows)
     return out.astype(np.float32), rows
 
@@ -251,5 +256,4 @@ def action_masks(state: State, n_speeds: int, lateral: bool = True, longitudinal
 
 def agent_infos(state: State) -> tuple[np.ndarray, np.ndarray]:
     """``(K, N)`` speeds and ``(K, N)`` crash flags of the agents (``info["speeds"]``, ``info["crashed"]``)."""
-    agents = state.vehicles[state.agents]
-    return agents["speed"], agents["crashed"] != 0
+    return state.vehicles["speed"][state.agents], state.vehicles["crashed"][state.agents] != 0

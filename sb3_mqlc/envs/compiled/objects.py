@@ -165,19 +165,28 @@ def refresh_arrays(vehicles: list[Any], records: np.ndarray) -> None:
     Positions, headings, speeds, target speeds (and speed indices), timers, lanes, target lanes,
     crash flags and pending impacts; the parameters are read at :func:`pack_vehicles` (reset).
     """
-    records["x"] = [v.position[0] for v in vehicles]
-    records["y"] = [v.position[1] for v in vehicles]
-    records["heading"], records["speed"] = [v.heading for v in vehicles], [v.speed for v in vehicles]
-    records["target_speed"] = [v.target_speed for v in vehicles]
-    records["timer"] = [getattr(v, "timer", 0.0) for v in vehicles]
-    records["lane"] = [v.lane_index[2] for v in vehicles]
-    records["target_lane"] = [v.target_lane_index[2] for v in vehicles]
-    records["crashed"] = [v.crashed for v in vehicles]
-    records["has_impact"] = [v.impact is not None for v in vehicles]
-    records["impact_x"] = [0.0 if v.impact is None else v.impact[0] for v in vehicles]
-    records["impact_y"] = [0.0 if v.impact is None else v.impact[1] for v in vehicles]
-    kinds = records["kind"].tolist()
-    records["speed_index"] = [v.speed_index if kind == KIND_MDP else 0 for v, kind in zip(vehicles, kinds)]
+    rows = [
+        (
+            *v.position.tolist(),
+            v.heading,
+            v.speed,
+            v.target_speed,
+            getattr(v, "timer", 0.0),
+            v.lane_index[2],
+            v.target_lane_index[2],
+            v.crashed,
+            *((False, 0.0, 0.0) if v.impact is None else (True, *v.impact.tolist())),
+            getattr(v, "speed_index", 0),
+        )
+        for v in vehicles
+    ]
+    for name, column in zip(_REFRESHED, zip(*rows)):
+        records[name] = column
+    records["speed_index"][records["kind"] != KIND_MDP] = 0
+
+
+_REFRESHED = ("x", "y", "heading", "speed", "target_speed", "timer", "lane", "target_lane", "crashed", "has_impact",
+              "impact_x", "impact_y", "speed_index")  # fmt: skip
 
 
 def collide_objects(vehicles: list[Any], records: np.ndarray, pairs: np.ndarray, dt: float) -> None:
