@@ -53,7 +53,6 @@ LONG_PAGES = {
     # page: why it may be longer (each is one reference page, not part of the results split of issue 25)
     "docs/experiments.md": "the reference of every experiment command and option, one section each",
     "docs/mqlc.md": "the algorithm's reference page (parameters checked against the signature by test_docs.py)",
-    "docs/performance.md": "the simulation's measurements and how the compiled core stays exact",
 }
 
 

@@ -87,7 +87,7 @@ class BatchedHighwayVecEnv(VecEnv):
         self.vehicles: list[Any] = [None] * (k * m)
         self.simulation = Simulation(allocate(k * m), self.envs[0].road.lanes, starts, self.vehicles)
         self.agents = np.zeros((k, self.n_agents), dtype=np.int64)
-        self.target_speeds: np.ndarray | None = None
+        self.target_speeds = np.zeros((k, self.n_agents, 0))  # set at the first reset
         self._built = True
 
     @property
@@ -108,7 +108,7 @@ class BatchedHighwayVecEnv(VecEnv):
         self.vehicles[rows] = road.packed
         self.agents[k] = road.agents[0] + k * self.m
         speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in road.controlled])
-        if self.target_speeds is None or self.target_speeds.shape[1:] != speeds.shape:
+        if self.target_speeds.shape[1:] != speeds.shape:
             self.target_speeds = np.zeros((self.num_envs, *speeds.shape))
         self.target_speeds[k] = speeds
         self._stale.discard(k)

@@ -75,7 +75,7 @@ class Simulation:
         if self.staged:
             self.stages = kernels.Stages(self.vehicles, self.starts)
 
-    def _arrays(self) -> tuple[Any, ...]:
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         return self.vehicles, self.lanes, self.starts, self.fma_dot
 
     def simulate(self, frames: int, dt: float, after_frame: Callable[[int], None] | None = None) -> None:
