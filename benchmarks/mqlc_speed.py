@@ -115,11 +115,15 @@ ROWS = {"mqlc": "MQLC+intention", "mqlc-authors": "MQLC+intention, authors' sche
 """The experiments' rows benchmarked as the grids run them (intention ``gcn_gru`` on)."""
 
 
-def build(name: str, n_envs: int, seed: int, scenario: str) -> tuple[Any, TimedVecEnv, dict[str, float], int]:
-    """The model on a timed VecEnv of ``n_envs`` joint envs; its time totals; timesteps per joint step."""
+def build(
+    name: str, n_envs: int, seed: int, scenario: str, vec: str = "dummy"
+) -> tuple[Any, TimedVecEnv, dict[str, float], int]:
+    """The model on a timed VecEnv of ``n_envs`` joint envs (``vec``: ``"dummy"`` for SB3's DummyVecEnv,
+    ``"batched"`` for ``BatchedHighwayVecEnv``); its time totals; timesteps per joint step."""
     row = next((key for key, label in ROWS.items() if label == name), None)
     config = get_algo(row).make_env_config() if row else None
-    venv = TimedVecEnv(make_joint_vec_env(scenario, n_envs=n_envs, seed=seed, config=config))
+    vec_env_cls = "batched" if vec == "batched" else None
+    venv = TimedVecEnv(make_joint_vec_env(scenario, n_envs=n_envs, seed=seed, config=config, vec_env_cls=vec_env_cls))
     n_agents = int(venv.action_space.nvec.size)
     if row is not None:  # as compare builds it (the K-env replay ratio included)
         model = get_algo(row).build(venv, seed, {})
@@ -140,10 +144,16 @@ def build(name: str, n_envs: int, seed: int, scenario: str) -> tuple[Any, TimedV
 
 
 def learn_speed(
-    scenario: str, joint_steps: int, rounds: int, seed: int, n_envs_list: list[int], algos: list[str]
+    scenario: str,
+    joint_steps: int,
+    rounds: int,
+    seed: int,
+    n_envs_list: list[int],
+    algos: list[str],
+    vecs: tuple[str, ...] = ("dummy",),
 ) -> list[dict]:
-    runs = [(name, k) for k in n_envs_list for name in algos]
-    built = {run: build(run[0], run[1], seed, scenario) for run in runs}
+    runs = [(name, k, vec) for vec in vecs for k in n_envs_list for name in algos]
+    built = {run: build(run[0], run[1], seed, scenario, run[2]) for run in runs}
     seconds = dict.fromkeys(runs, 0.0)
     chunk = joint_steps // rounds
     for r in range(rounds):
@@ -162,6 +172,7 @@ def learn_speed(
             {
                 "algo": run[0],
                 "n_envs": run[1],
+                "vec": run[2],
                 "joint_steps": steps,
                 "steps_per_s": steps / total,
                 "updates": model._n_updates,
@@ -234,6 +245,10 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--skip-learn", action="store_true")
     parser.add_argument(
+        "--vec", nargs="+", default=["dummy"], choices=["dummy", "batched"],
+        help="VecEnv of the learn() runs: SB3's DummyVecEnv and/or BatchedHighwayVecEnv (intention included)",
+    )  # fmt: skip
+    parser.add_argument(
         "--algos", nargs="+", default=["MQLC", "QCOMBO", "DQN", *ROWS.values()], help="learn() rows to measure"
     )
     args = parser.parse_args()
@@ -259,21 +274,24 @@ def main() -> None:
         f"model.predict {pred['predict_ms']:.3f} ms (median)"
     )
     if not args.skip_learn:
-        rows = learn_speed(args.scenario, args.timesteps, args.rounds, args.seed, args.n_envs, args.algos)
+        rows = learn_speed(
+            args.scenario, args.timesteps, args.rounds, args.seed, args.n_envs, args.algos, tuple(args.vec)
+        )
         print(f"\nlearn() on {args.scenario!r}, interleaved in {args.rounds} rounds:")
         print(
-            "| algo | envs | joint steps | joint steps/s | updates | ms/update | simulation | intention | predict "
-            "| train |"
+            "| algo | envs | VecEnv | joint steps | joint steps/s | updates | ms/update | simulation | intention "
+            "| predict | train |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             print(
-                f"| {r['algo']} | {r['n_envs']} | {r['joint_steps']} | {r['steps_per_s']:.0f} | {r['updates']} | "
+                f"| {r['algo']} | {r['n_envs']} | {r['vec']} | {r['joint_steps']} | {r['steps_per_s']:.0f} | "
+                f"{r['updates']} | "
                 f"{r['train_ms_per_update']:.2f} | {100 * r['simulation']:.0f} % | {100 * r['intention']:.0f} % | "
                 f"{100 * r['predict']:.0f} % | {100 * r['train']:.0f} % |"
             )
         for k in args.n_envs:
-            by = {r["algo"]: r for r in rows if r["n_envs"] == k}
+            by = {r["algo"]: r for r in rows if r["n_envs"] == k and r["vec"] == args.vec[0]}
             for name in (n for n in by if n != "DQN" and "DQN" in by):
                 ratio = by["DQN"]["steps_per_s"] / by[name]["steps_per_s"]
                 print(f"K={k}: {name} cost per joint step / DQN's = {ratio:.2f}")
