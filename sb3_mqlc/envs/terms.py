@@ -113,7 +113,7 @@ def observation(
     """highway-env's ``KinematicObservation`` of every agent (features presence, x, y, vx, vy; the ego
     absolute, the others relative; normalised, clipped; sorted by distance along the ego's lane).
 
-    :return: ``(K, N, V, 5)`` float32 features and ``(K, N, V)`` the columns observed (ego first, -1 for none)
+    :return: ``(K, N, V, 5)`` float32 features and ``(K, N, V)`` the vehicles observed (ego first, -1 for none)
     """
     ranges = layout.ranges()
     table = np.array([ranges[name] for name in ("x", "y", "vx", "vy")], dtype=np.float64)

@@ -1,7 +1,7 @@
 """``highway_env.vehicle.behavior.IDMVehicle``, compiled: IDM, MOBIL and the lane-change policy.
 
 Each function is the highway-env method of the same name; ``self`` is the deciding driver (whose
-parameters apply), the other arguments are vehicles (columns of the state), ``-1`` for ``None``.
+parameters apply), the other arguments are vehicles (records of ``scene.vehicles``), ``-1`` for ``None``.
 Our B-GAP drivers are ``IDMVehicle`` subclasses that change only parameters, so these rules are
 theirs too. Planned routes are not supported (the packing refuses them).
 """

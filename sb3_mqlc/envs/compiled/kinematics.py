@@ -1,7 +1,7 @@
 """``highway_env.vehicle.kinematics.Vehicle`` and ``objects.RoadObject``, compiled: the bicycle model,
 the closest-lane update and the collision test, one function per highway-env method.
 
-``n`` is a vehicle (a column of the state); the functions read and write ``scene.vehicles``.
+``n`` is a vehicle (a record of ``scene.vehicles``), which the functions read and write.
 """
 
 from __future__ import annotations

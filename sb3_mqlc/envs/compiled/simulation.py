@@ -141,8 +141,8 @@ class CompiledRoad(Road):
         if controlled is None:
             controlled = [v for v, kind in zip(self.packed, records["kind"].tolist()) if kind == KIND_MDP]
         self.controlled = list(controlled)
-        column = {id(v): n for n, v in enumerate(self.packed)}
-        self.agents = np.array([[column[id(v)] for v in self.controlled]], dtype=np.int64).reshape(1, -1)
+        index = {id(v): n for n, v in enumerate(self.packed)}
+        self.agents = np.array([[index[id(v)] for v in self.controlled]], dtype=np.int64).reshape(1, -1)
 
     @property
     def records(self) -> np.ndarray:
