@@ -300,3 +300,29 @@ def test_compiled_collision_test_is_highway_envs():
     assert sum(a.crashed for a, _ in scenes) > 120 and sum(a.impact is not None for a, _ in scenes) > 120
     if how["collision"] == "compiled":
         assert all(matches)
+
+
+@pytest.mark.parametrize("speed_limit", [None, 25.0])
+@pytest.mark.parametrize("speed,lane_id", [(None, None), (22.5, None), (None, 2), (27.0, 4)])
+def test_random_placement_is_create_random(speed_limit, speed, lane_id):
+    """The compiled env's placement draws what ``Vehicle.create_random`` draws and puts vehicles where it does."""
+    from highway_env.vehicle.kinematics import Vehicle
+
+    from sb3_mqlc.envs.placement import random_placement
+
+    roads = [
+        Road(
+            RoadNetwork.straight_road_network(6, length=1000.0, speed_limit=speed_limit),
+            np_random=np.random.default_rng(3),
+        )  # fmt: skip
+        for _ in range(2)
+    ]
+    farthest = None
+    for k in range(12):
+        stock = Vehicle.create_random(roads[0], speed=speed, lane_id=lane_id, spacing=1 / (1 + k % 3))
+        roads[0].vehicles.append(stock)
+        position, heading, placed_speed = random_placement(roads[1], speed, lane_id, 1 / (1 + k % 3), farthest)
+        roads[1].vehicles.append(Vehicle(roads[1], position, heading, placed_speed))
+        farthest = max(float(position[0]), farthest) if farthest is not None else float(position[0])
+        assert np.array_equal(stock.position, position) and stock.heading == heading and stock.speed == placed_speed
+    assert roads[0].np_random.random() == roads[1].np_random.random()  # the same draws, in the same order
