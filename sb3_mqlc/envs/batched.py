@@ -41,8 +41,9 @@ class BatchedHighwayVecEnv(VecEnv):
     :param scenario: ``"sparse"``, ``"normal"`` or ``"dense"``
     :param n_envs: K
     :param config: env config overrides (as for :class:`MultiAgentHighwayEnv`); ``simulation``
-        must be ``"compiled"`` (the default) and ``show_trajectories`` off (``ValueError``: use
-        ``DummyVecEnv``); ``termination`` and ``intention`` are honoured as by the single env
+        must be ``"compiled"`` (the default), ``show_trajectories`` and ``manual_control`` off
+        (``ValueError``: use ``DummyVecEnv``); ``termination`` and ``intention`` are honoured as by
+        the single env
     :param seed: env ``k`` is reset with ``seed + k`` at the first :meth:`reset` (``None``: unseeded)
     """
 
@@ -55,7 +56,7 @@ class BatchedHighwayVecEnv(VecEnv):
             raise RuntimeError(f"BatchedHighwayVecEnv needs the compiled simulation, unavailable here: {reason}")
         self.envs = [MultiAgentHighwayEnv(scenario, config=config) for _ in range(int(n_envs))]
         env = self.envs[0]
-        for key, allowed in (("simulation", "compiled"), ("show_trajectories", False)):
+        for key, allowed in (("simulation", "compiled"), ("show_trajectories", False), ("manual_control", False)):
             if env.config[key] != allowed:
                 raise ValueError(
                     f"BatchedHighwayVecEnv needs config[{key!r}] = {allowed!r}, got {env.config[key]!r}; "

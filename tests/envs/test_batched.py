@@ -74,6 +74,8 @@ def test_batched_seeds_and_errors():
         venv.step(np.full((2, 2), 7))
     with pytest.raises(ValueError, match="show_trajectories"):
         BatchedHighwayVecEnv("sparse", config={"show_trajectories": True})
+    with pytest.raises(ValueError, match="manual_control"):  # the single env then ignores the actions
+        BatchedHighwayVecEnv("sparse", config={"manual_control": True})
     with pytest.raises(ValueError, match="simulation"):
         BatchedHighwayVecEnv("sparse", config={"simulation": "reference"})
     with pytest.raises(ValueError, match="n_envs"):
