@@ -36,11 +36,24 @@ def assert_infos_equal(expected: list[dict], got: list[dict], where: str) -> Non
 )
 def test_batched_matches_single_envs(scenario, config):
     """K = 3 batched envs against DummyVecEnv of 3 single envs: same obs, rewards, dones, infos, auto-resets."""
+    run_side_by_side(scenario, config)
+
+
+def test_batched_matches_single_envs_on_the_staged_path(monkeypatch):
+    """The staged substep (AVX-512's path: NumPy's power table indexed per env) over a batch of 3 envs."""
+    from sb3_mqlc.envs.compiled import simulation
+
+    monkeypatch.setattr(simulation, "libm_exact", lambda: False)
+    run_side_by_side("normal", {"duration": 5, "aggressive_ratio": 1.0}, staged=True)
+
+
+def run_side_by_side(scenario: str, config: dict, staged: bool = False) -> None:
     n_envs, steps = 3, 14
     single = make_joint_vec_env(scenario, n_envs=n_envs, seed=11, config=config)
     batched = make_joint_vec_env(scenario, n_envs=n_envs, seed=11, config=config, vec_env_cls="batched")
     assert isinstance(batched, BatchedHighwayVecEnv)
     assert np.array_equal(single.reset(), batched.reset())
+    assert batched.simulation.staged == staged
     n = single.action_space.shape[0]
     rng = np.random.default_rng(3)
     resets = others_crashed = 0
