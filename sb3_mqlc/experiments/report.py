@@ -42,6 +42,17 @@ METRICS = ("length", "speed", "reward")
 REFERENCE_ROW = "MQLC"
 """The row the probability of improvement is computed for (MQLC over each other row)."""
 
+
+def resolve_reference(rows: Sequence[str], reference: str = REFERENCE_ROW) -> str:
+    """The row ``P(reference >)`` is computed for: ``reference`` itself, or, in a grid without that row,
+    its one variant (a row named ``"<reference> (...)"``, e.g. ``"MQLC (authors' schedule)"``, the
+    MQLC of a grid whose rows all share a setting); else ``reference`` (no such column then)."""
+    if reference in rows:
+        return reference
+    variants = [row for row in rows if row.startswith(f"{reference} (")]
+    return variants[0] if len(variants) == 1 else reference
+
+
 Results = Mapping[Any, dict[str, Any]]
 """Finished runs: ``{RunSpec: result}``."""
 
@@ -57,9 +68,11 @@ def row_results(results: Results, row: str) -> list[dict[str, Any]]:
 
 
 def row_stats(results: Results, rows: Sequence[str], reference: str = REFERENCE_ROW, seed: int = 0) -> dict:
-    """Per row and metric: seeds, mean, t half-width, IQM and its CI, P(reference > row) and its CI."""
+    """Per row and metric: seeds, mean, t half-width, IQM and its CI, P(reference > row) and its CI
+    (under the key ``p_<reference>_better``; the row compared is :func:`resolve_reference`'s)."""
     out: dict[str, Any] = {}
-    ref = row_results(results, reference)
+    ref_row = resolve_reference(rows, reference)
+    ref = row_results(results, ref_row)
     for row in rows:
         rs = row_results(results, row)
         if not rs:
@@ -72,7 +85,7 @@ def row_stats(results: Results, rows: Sequence[str], reference: str = REFERENCE_
             value, low, high = iqm_ci(scores, seed=seed)
             entry[metric] = {"per_seed": scores.tolist(), "mean": mean, "t_half_width": half}
             entry[metric]["iqm"] = {"value": value, "low": low, "high": high}
-            if ref and row != reference:
+            if ref and row != ref_row:
                 p, p_low, p_high = probability_of_improvement_ci(seed_means(ref, metric), scores, seed=seed)
                 entry[metric][f"p_{reference.lower()}_better"] = {"value": p, "low": p_low, "high": p_high}
         out[row] = entry
@@ -136,11 +149,12 @@ def markdown_table(
     reference: str = REFERENCE_ROW,
 ) -> str:
     """Table 5's layout with the statistics of :func:`row_stats` for the reward."""
-    with_poi = bool(row_results(results, reference))
-    lines = header_lines(title, command, list(results) or list(specs), reference if with_poi else None)
+    ref_row = resolve_reference(rows, reference)
+    with_poi = bool(row_results(results, ref_row))
+    lines = header_lines(title, command, list(results) or list(specs), ref_row if with_poi else None)
     stats = row_stats(results, rows, reference)
     head = "| Method | Length | Speed | Reward | Reward IQM [95 % CI] |"
-    head += f" P({reference} >) [95 % CI] |" if with_poi else ""
+    head += f" P({ref_row} >) [95 % CI] |" if with_poi else ""
     lines += [head + " seeds | crash rate | train time / run |", "|---" * (head.count("|") + 2) + "|"]
     for row in rows:
         rs = row_results(results, row)
@@ -152,7 +166,7 @@ def markdown_table(
         cells.append(_few_seeds(len(rs)) or _interval(_json_safe(stats[row]["reward"]["iqm"])))
         if with_poi:
             poi = stats[row]["reward"].get(f"p_{reference.lower()}_better")
-            few = _few_seeds(len(rs), len(row_results(results, reference)))
+            few = _few_seeds(len(rs), len(row_results(results, ref_row)))
             cells.append("—" if poi is None else few or _interval(_json_safe(poi)))
         crash = np.mean([e["crashed"] for r in rs for e in r["episodes"]])
         minutes = np.mean([r["train_seconds"] for r in rs]) / 60
@@ -204,11 +218,12 @@ def full_markdown(
 def stats_markdown(stats: dict[str, Any], reference: str = REFERENCE_ROW) -> str:
     """``stats.md``: per row, for Length, Speed and Reward: mean ± t, IQM [CI], P(reference >) [CI]."""
     key = f"p_{reference.lower()}_better"
+    ref_row = resolve_reference(list(stats), reference)
     lines = [
-        "| Method | metric | per-seed means | mean ± 95 % t | IQM [95 % CI] | " + f"P({reference} >) [95 % CI] |",
+        "| Method | metric | per-seed means | mean ± 95 % t | IQM [95 % CI] | " + f"P({ref_row} >) [95 % CI] |",
         "|---|---|---|---|---|---|",
     ]
-    ref_seeds = stats.get(reference, {}).get("seeds", 0)
+    ref_seeds = stats.get(ref_row, {}).get("seeds", 0)
     for row, entry in stats.items():
         for metric in METRICS:
             m = entry[metric]

@@ -119,6 +119,24 @@ def test_report_writes_table_and_stats_with_hand_computed_values(tmp_path):
     assert stats_markdown(saved).count("\n") == 1 + 1 + 2 * 3
 
 
+def test_a_grid_of_variants_compares_against_its_mqlc_variant(tmp_path):
+    """A grid whose rows all share a setting ("MQLC (authors' schedule)", ...) has no row named MQLC:
+    P is computed for its one MQLC variant, under the same stats.json key; two variants mean none."""
+    from sb3_mqlc.experiments.report import resolve_reference
+
+    assert resolve_reference(["QCOMBO (x)", "MQLC (x)"]) == "MQLC (x)"
+    assert resolve_reference(["MQLC", "MQLC (x)"]) == "MQLC"
+    assert resolve_reference(["MQLC (x)", "MQLC (y)"]) == "MQLC"  # ambiguous: no column
+    assert resolve_reference(["MQLCish", "DQN"]) == "MQLC"
+    results = {_Spec("MQLC (x)", s): _result([r, r]) for s, r in enumerate((3, 5, 7))}
+    results |= {_Spec("DQN (x)", s): _result([r, r]) for s, r in enumerate((1, 2, 3))}
+    stats = row_stats(results, ["MQLC (x)", "DQN (x)"])
+    assert stats["DQN (x)"]["reward"]["p_mqlc_better"]["value"] == pytest.approx(8.5 / 9)
+    table = write_report(results, ["MQLC (x)", "DQN (x)"], tmp_path, title="t")
+    assert "| P(MQLC (x) >) [95 % CI] |" in table
+    assert "P(MQLC (x) >) [95 % CI] |" in (tmp_path / "stats.md").read_text()
+
+
 def test_stats_command_reads_episodes_csv(tmp_path, capsys):
     from sb3_mqlc.cli import main
 
