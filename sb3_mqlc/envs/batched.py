@@ -29,7 +29,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.envs import terms
-from sb3_mqlc.envs.compiled import Simulation, action_codes, compiled_available
+from sb3_mqlc.envs.compiled import Simulation, compiled_available
 from sb3_mqlc.envs.compiled.layout import allocate
 from sb3_mqlc.envs.compiled.objects import sync_vehicles
 from sb3_mqlc.envs.multi_agent_highway import MultiAgentHighwayEnv
@@ -65,7 +65,6 @@ class BatchedHighwayVecEnv(VecEnv):
         agents = env.action_type.agents_action_types
         if type(env.action_type) is not MultiAgentAction or any(type(a) is not DiscreteMetaAction for a in agents):
             raise TypeError(f"BatchedHighwayVecEnv needs MultiAgentAction of DiscreteMetaAction, got {env.action_type}")
-        self._codes = action_codes(agents[0].actions)
         self._stale: set[int] = set()
         super().__init__(int(n_envs), env.observation_space, env.action_space)
         self.n_agents = env.config["controlled_vehicles"]
@@ -88,7 +87,8 @@ class BatchedHighwayVecEnv(VecEnv):
         self.vehicles: list[Any] = [None] * (k * m)
         self.simulation = Simulation(allocate(k * m), self.envs[0].road.lanes, starts, self.vehicles)
         self.agents = np.zeros((k, self.n_agents), dtype=np.int64)
-        self.target_speeds = np.zeros((k, self.n_agents, 0))  # set at the first reset
+        self.codes = np.zeros((k, self.n_agents, 0), dtype=np.int64)  # each env's agent_tables(), set at reset
+        self.target_speeds = np.zeros((k, self.n_agents, 0))
         self._built = True
 
     @property
@@ -108,10 +108,11 @@ class BatchedHighwayVecEnv(VecEnv):
         records["env"][rows] = k
         self.vehicles[rows] = road.packed
         self.agents[k] = road.agents[0] + k * self.m
-        speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in road.controlled])
-        if self.target_speeds.shape[1:] != speeds.shape:
+        codes, speeds = self.envs[k].agent_tables()
+        if self.codes.shape[1:] != codes.shape or self.target_speeds.shape[1:] != speeds.shape:
+            self.codes = np.zeros((self.num_envs, *codes.shape), dtype=np.int64)
             self.target_speeds = np.zeros((self.num_envs, *speeds.shape))
-        self.target_speeds[k] = speeds
+        self.codes[k], self.target_speeds[k] = codes, speeds
         self._stale.discard(k)
 
     def _sync(self, indices: Sequence[int]) -> None:
@@ -153,7 +154,8 @@ class BatchedHighwayVecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
         actions, self._actions = self._actions, None
-        self.simulation.meta_actions(self.agents, self._codes[actions], self.target_speeds)
+        codes = np.take_along_axis(self.codes, actions[..., None], axis=2)[..., 0]  # each agent's code table
+        self.simulation.meta_actions(self.agents, codes, self.target_speeds)
         self.simulation.simulate(self.frames, self.dt)
         self._stale.update(range(self.num_envs))
         env0 = self.envs[0]

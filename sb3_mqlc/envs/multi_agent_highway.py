@@ -254,16 +254,24 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def _meta_actions(self, action: Any) -> None:
         agents = getattr(self.action_type, "agents_action_types", [])
         if type(self.action_type) is MultiAgentAction and all(type(a) is DiscreteMetaAction for a in agents):
-            if getattr(self, "_codes_of", (None,))[0] is not self.action_type:  # once per action type (reset)
-                tables = np.stack([action_codes(agent.actions) for agent in agents])
-                speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in self.controlled_vehicles])
-                self._codes_of = (self.action_type, tables, speeds)
-            _, tables, speeds = self._codes_of
-            self.road.meta_actions(tables[np.arange(len(agents)), np.asarray(action)], speeds)
+            codes, speeds = self.agent_tables()
+            self.road.meta_actions(codes[np.arange(len(agents)), np.asarray(action)], speeds)
         else:  # other action types: highway-env's own act on the objects, then reread them
             self.road.sync()
             self.action_type.act(action)
             self.road.refresh()
+
+    def agent_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(N, A)``: the meta-action code (``compiled.META_ACTION_CODES``) of each agent's action index;
+        ``(N, S)``: each agent's target speeds. Built once per action type (at reset)."""
+        if getattr(self, "_agent_tables_of", (None,))[0] is not self.action_type:
+            sizes = {v.target_speeds.size for v in self.controlled_vehicles}
+            if len(sizes) != 1:
+                raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
+            codes = np.stack([action_codes(agent.actions) for agent in self.action_type.agents_action_types])
+            speeds = np.stack([np.asarray(v.target_speeds, dtype=np.float64) for v in self.controlled_vehicles])
+            self._agent_tables_of = (self.action_type, codes, speeds)
+        return self._agent_tables_of[1], self._agent_tables_of[2]
 
     def _joint_action(self, action: Any) -> tuple[int, ...]:
         return check_joint_action(action, self.config["controlled_vehicles"], N_ACTIONS)
@@ -310,10 +318,8 @@ class MultiAgentHighwayEnv(HighwayEnv):
     def _action_mask(self, state: State) -> np.ndarray:
         agents = self.action_type.agents_action_types
         if all(type(a) is DiscreteMetaAction for a in agents):
-            sizes = {v.target_speeds.size for v in self.controlled_vehicles}
-            if len(sizes) != 1:
-                raise ValueError(f"the agents' target_speeds must have one size, got sizes {sorted(sizes)}")
-            return terms.action_masks(state, sizes.pop(), agents[0].lateral, agents[0].longitudinal)[0]
+            n_speeds = self.agent_tables()[1].shape[1]
+            return terms.action_masks(state, n_speeds, agents[0].lateral, agents[0].longitudinal)[0]
         mask = np.zeros((len(self.controlled_vehicles), N_ACTIONS), dtype=bool)
         for i, agent_action in enumerate(agents):
             mask[i, agent_action.get_available_actions()] = True
