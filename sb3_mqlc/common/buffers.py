@@ -123,7 +123,7 @@ class JointReplayBuffer(ReplayBuffer):
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
         )
-        o, a, o2, d, r = map(self.to_torch, data)
+        o, a, o2, d, r = (self.to_torch(np.asarray(x)) for x in data)  # arrays: dict observations are refused
         # r_i follow VecNormalize's norm_reward exactly as R: the same scale and clip
         agent_rewards = self._normalize_reward(self.agent_rewards[batch_inds, env_indices], env)
         return JointReplayBufferSamples(o, a, o2, d, r, None, self.to_torch(agent_rewards))
