@@ -75,6 +75,13 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
     p.add_argument(
         "--n-startup-trials", type=non_negative_int, default=5, help="random trials before TPE and the median pruner"
     )
+    p.add_argument(
+        "--requeue-running",
+        action="store_true",
+        help="take every trial still RUNNING in the study as interrupted and run it again with its parameters "
+        "and seed (from its checkpoint where one is left): for a study no other process works on, continued on "
+        "another machine from its study log. Without it only trials of this host whose process is gone are",
+    )
     p.add_argument("--n-jobs", type=positive_int, default=1, help="trials run in parallel threads of this process")
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
     add_checkpoint_option(p)
@@ -120,9 +127,9 @@ def cmd_tune(args: argparse.Namespace) -> None:
             study.set_user_attr(key, getattr(args, key))
         study.set_user_attr("n_eval_episodes", args.eval_episodes)
     print(f"study {study_name!r} in {st.safe_storage_name(storage)}: {len(study.trials)} trials so far")
-    if args.checkpoint_every:
-        for number in st.requeue_interrupted_trials(study, out / CHECKPOINT_DIR):
-            print(f"trial {number} was interrupted: marked failed, its parameters queued to resume from its checkpoint")
+    checkpoints = out / CHECKPOINT_DIR if args.checkpoint_every else None
+    for number in st.requeue_interrupted_trials(study, checkpoints, all_running=args.requeue_running):
+        print(f"trial {number} was interrupted: marked failed, its parameters and seed queued to resume")
     lock = st.ClaimLock(storage, study_name)
     start = time.time()
     try:

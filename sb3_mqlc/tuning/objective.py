@@ -17,7 +17,6 @@ import gymnasium as gym
 import optuna
 from optuna.trial import TrialState
 
-from sb3_mqlc.common.checkpoint import latest_checkpoint
 from sb3_mqlc.common.joint_actions import N_ACTIONS
 from sb3_mqlc.envs import ENV_ID, register_envs
 from sb3_mqlc.experiments.algos import get_algo
@@ -202,28 +201,42 @@ def _process_alive(pid: int) -> bool:
     return True
 
 
-def requeue_interrupted_trials(study: optuna.Study, checkpoint_dir: str | os.PathLike) -> list[int]:
+def requeue_interrupted_trials(
+    study: optuna.Study, checkpoint_dir: str | os.PathLike | None, all_running: bool = False
+) -> list[int]:
     """Give the study's interrupted trials back to the queue, to be resumed from their checkpoints.
 
-    A trial counts as interrupted when it is still ``RUNNING`` in the study, has a checkpoint
-    under ``checkpoint_dir`` and the process that ran it (recorded on this host) is gone (killed,
-    preempted). It is marked failed and a trial with the same parameters is enqueued with
-    ``resumes_trial`` set; :class:`TuneObjective` then continues it from the checkpoint with the
-    original seed and re-reports its evaluations.
+    A trial counts as interrupted when it is still ``RUNNING`` in the study and the process that
+    ran it (recorded in ``owner.json`` of its checkpoint folder, on this host) is gone (killed,
+    preempted). With ``all_running`` every ``RUNNING`` trial counts, owner or not: for a study that
+    no other process works on, whose trials' folders were lost with the machine that ran them (a
+    study log copied to a fresh machine). Each is marked failed and a trial with the same
+    parameters is enqueued with ``resumes_trial`` set; :class:`TuneObjective` then continues it
+    with the original seed, from its checkpoint where one is left (re-reporting its evaluations),
+    else from the start.
 
+    :param checkpoint_dir: the trials' checkpoint folders (``None``: no checkpoints; only
+        ``all_running`` requeues then)
     :return: the numbers of the trials given back
     """
     requeued = []
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        number = int(trial.user_attrs.get(RESUMES_KEY, trial.number))
-        folder = trial_checkpoint_dir(checkpoint_dir, number)
-        owner_file = folder / OWNER_FILE
-        if latest_checkpoint(folder) is None or not owner_file.exists():
-            continue
-        owner = json.loads(owner_file.read_text())
-        if owner["host"] != socket.gethostname() or _process_alive(int(owner["pid"])):
+        number = int(trial.user_attrs.get(RESUMES_KEY, trial.number))  # the original's: its seed and folder
+        if not (all_running or _owner_gone(checkpoint_dir, number)):
             continue
         study.tell(trial.number, state=TrialState.FAIL)
         study.enqueue_trial(trial.params, user_attrs={RESUMES_KEY: number})
         requeued.append(trial.number)
     return requeued
+
+
+def _owner_gone(checkpoint_dir: str | os.PathLike | None, number: int) -> bool:
+    """Whether trial ``number``'s ``owner.json`` names a process of this host that is gone (a trial
+    killed before its first checkpoint counts too: it starts over)."""
+    if checkpoint_dir is None:
+        return False
+    owner_file = trial_checkpoint_dir(checkpoint_dir, number) / OWNER_FILE
+    if not owner_file.exists():  # no owner known: maybe another host's live worker of a shared study
+        return False
+    owner = json.loads(owner_file.read_text())
+    return owner["host"] == socket.gethostname() and not _process_alive(int(owner["pid"]))

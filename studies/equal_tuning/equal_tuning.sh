@@ -8,8 +8,9 @@
 # Usage: bash studies/equal_tuning/equal_tuning.sh [out] [phase] [lane]
 #   out: default runs/rerun/equal-tuning; phase: tune, train or both (default); lane: both (default,
 #   MQLC on one core, QCOMBO / VDN / DQN on the other), mqlc or baselines. Rerunning resumes: the
-#   studies keep their trials (a killed trial restarts from its checkpoint), compare skips finished
-#   runs. Never start the same lane twice at once. A smoke run of the commands:
+#   studies keep their trials (a killed trial restarts from its checkpoint, or from the start on a
+#   machine without its folder: --requeue-running), compare skips finished runs. Never start the
+#   same lane twice at once. A smoke run of the commands:
 #   TRIALS=1 TRIAL_STEPS=300 TRAIN_STEPS=300 SEEDS=1 EVAL=2 bash studies/equal_tuning/equal_tuning.sh /tmp/et
 set -euo pipefail
 cd "$(dirname "$0")/../.."  # the repository root
@@ -26,7 +27,7 @@ EVAL=${EVAL:-50}
 tune() {  # tune ALGO
   .venv/bin/sb3-mqlc tune --algo "$1" --scenario normal --config '{"preset": "paper"}' --seed "$SEED" \
     --n-trials "$TRIALS" --max-total-trials "$TRIALS" --timesteps "$TRIAL_STEPS" --n-evaluations 3 \
-    --eval-episodes "$(( EVAL < 10 ? EVAL : 10 ))" --sampler tpe --pruner median --checkpoint-every 10000 --no-plots \
+    --eval-episodes "$(( EVAL < 10 ? EVAL : 10 ))" --sampler tpe --pruner median --checkpoint-every 10000 --requeue-running --no-plots \
     --study-name "$1-normal-paper" --out "$OUT/tune/$1"
 }
 train() {  # train ALGO: the grid's protocol with the study's best setting
