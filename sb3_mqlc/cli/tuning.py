@@ -80,7 +80,8 @@ def add_tune_parser(subparsers: argparse._SubParsersAction) -> argparse.Argument
         action="store_true",
         help="take every trial still RUNNING in the study as interrupted and run it again with its parameters "
         "and seed (from its checkpoint where one is left): for a study no other process works on, continued on "
-        "another machine from its study log. Without it only trials of this host whose process is gone are",
+        "another machine from its study log. Without it only trials whose recorded process on this host is gone "
+        "run again",
     )
     p.add_argument("--n-jobs", type=positive_int, default=1, help="trials run in parallel threads of this process")
     p.add_argument("--hyperparams", help="YAML of fixed algorithm keyword arguments (sampled ones take precedence)")
