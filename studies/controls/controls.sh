@@ -4,14 +4,15 @@
 # final and best models kept, checkpoints every 10 000 steps), in two lanes of one worker each:
 #   authors        (a) MQLC, QCOMBO, VDN, DQN with the authors' update schedule on paper, seeds 0-4
 #   grid1-models   (c) grid 1's MQLC, QCOMBO, VDN, DQN again on paper, seeds 0-4, their models kept
-#                  (grid 1's were lost), then the paper's protocol (sb3-mqlc paper-eval) on them
+#                  (grid 1's were lost), then the paper's protocol (sb3-mqlc paper-eval) on them (with
+#                  lane both; run lane by lane, call `sb3-mqlc paper-eval runs/rerun/normal-paper-models` after both)
 #   ten-seeds SET  (e) seeds 5-9 of MQLC, QCOMBO, VDN, DQN beside the committed seeds 0-4 of SET:
 #                  paper-literal (control (b)'s rows) or authors (control (a)'s rows)
 # Usage: bash studies/controls/controls.sh PART [SET] [lane]   (lane: both (default), mqlc or baselines,
 # so that each lane can start when a core frees up). Rerunning skips finished runs and resumes a
 # killed one from its checkpoint; never start the same lane twice at once. Out: $ROOT/<part's folder>
 # (ROOT default runs/rerun). A smoke run of the commands (tiny budgets, elsewhere):
-#   ROOT=/tmp/controls STEPS=300 EVAL=2 POINTS=2 bash studies/controls/controls.sh ten-seeds paper-literal baselines
+#   ROOT=/tmp/controls STEPS=300 EVAL=2 POINTS=2 CURVE=2 bash studies/controls/controls.sh ten-seeds paper-literal baselines
 set -euo pipefail
 cd "$(dirname "$0")/../.."  # the repository root
 export OMP_NUM_THREADS=1
@@ -19,7 +20,7 @@ PART=${1:?"controls.sh: PART must be authors, grid1-models or ten-seeds"}
 shift
 ROOT=${ROOT:-runs/rerun}
 COMMON=(--scenario normal --timesteps "${STEPS:-100000}" --eval-episodes "${EVAL:-50}" --eval-points "${POINTS:-10}"
-        --curve-episodes "${EVAL:-10}" --workers 1 --checkpoint-every 10000 --keep-best)
+        --curve-episodes "${CURVE:-10}" --workers 1 --checkpoint-every 10000 --keep-best)
 case "$PART" in
   authors) PRESET=paper; SEEDS=(--seeds 5); OUT=$ROOT/authors-schedule
     MQLC=(mqlc-authors); BASELINES=(qcombo-authors vdn-authors dqn-authors) ;;
