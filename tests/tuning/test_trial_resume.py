@@ -53,29 +53,16 @@ def load(out) -> optuna.Study:
     return optuna.load_study(study_name="s", storage=optuna.storages.JournalStorage(backend))
 
 
-def test_killed_trial_is_requeued_and_ends_with_the_uninterrupted_value(tmp_path):
+def fixed_settings(tmp_path):
     fixed = tmp_path / "fixed.yml"
     fixed.write_text("learning_starts: 10\npolicy_kwargs: {features_extractor_kwargs: {net_arch: [16, 16]}}\n")
-    main(tune_args(tmp_path / "straight", fixed))
-    (straight,) = load(tmp_path / "straight").trials
-    assert straight.state == TrialState.COMPLETE
-    killed = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "sb3_mqlc.cli", *tune_args(killed, fixed)]
-    kill_after_first_checkpoint(cmd, killed / CHECKPOINT_DIR / "trial0")
-    assert [t.state for t in load(killed).trials] == [TrialState.RUNNING]
-    main(tune_args(killed, fixed))  # the same command again
-    first, resumed = load(killed).trials
-    assert first.state == TrialState.FAIL
-    assert resumed.state == TrialState.COMPLETE and resumed.user_attrs["resumes_trial"] == 0
-    assert resumed.params == straight.params
-    assert resumed.intermediate_values == straight.intermediate_values
-    assert resumed.value == straight.value
-    assert not (killed / CHECKPOINT_DIR / "trial0").exists()
+    return fixed
 
 
 def straight_trial(tmp_path, fixed):
     main(tune_args(tmp_path / "straight", fixed))
     (straight,) = load(tmp_path / "straight").trials
+    assert straight.state == TrialState.COMPLETE
     return straight
 
 
@@ -88,30 +75,37 @@ def killed_study(tmp_path, fixed):
     return killed
 
 
-def assert_started_over(killed, straight):
+def assert_ends_as_uninterrupted(killed, straight):
     first, resumed = load(killed).trials
     assert first.state == TrialState.FAIL
     assert resumed.state == TrialState.COMPLETE and resumed.user_attrs["resumes_trial"] == 0
-    assert resumed.params == straight.params  # same parameters and seed, from step 0: the same value
+    assert resumed.params == straight.params  # same parameters and seed: the same value
     assert resumed.intermediate_values == straight.intermediate_values
     assert resumed.value == straight.value
 
 
+def test_killed_trial_is_requeued_and_ends_with_the_uninterrupted_value(tmp_path):
+    fixed = fixed_settings(tmp_path)
+    straight = straight_trial(tmp_path, fixed)
+    killed = killed_study(tmp_path, fixed)
+    main(tune_args(killed, fixed))  # the same command again
+    assert_ends_as_uninterrupted(killed, straight)
+    assert not (killed / CHECKPOINT_DIR / "trial0").exists()
+
+
 def test_a_trial_killed_before_a_usable_checkpoint_starts_over(tmp_path):
-    fixed = tmp_path / "fixed.yml"
-    fixed.write_text("learning_starts: 10\npolicy_kwargs: {features_extractor_kwargs: {net_arch: [16, 16]}}\n")
+    fixed = fixed_settings(tmp_path)
     straight = straight_trial(tmp_path, fixed)
     killed = killed_study(tmp_path, fixed)
     for path in (killed / CHECKPOINT_DIR / "trial0").iterdir():  # only the owner's record is left
         if path.name != "owner.json":
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     main(tune_args(killed, fixed))  # the same command again
-    assert_started_over(killed, straight)
+    assert_ends_as_uninterrupted(killed, straight)
 
 
 def test_requeue_running_restarts_a_trial_whose_folder_was_lost(tmp_path, capsys):
-    fixed = tmp_path / "fixed.yml"
-    fixed.write_text("learning_starts: 10\npolicy_kwargs: {features_extractor_kwargs: {net_arch: [16, 16]}}\n")
+    fixed = fixed_settings(tmp_path)
     straight = straight_trial(tmp_path, fixed)
     killed = killed_study(tmp_path, fixed)
     shutil.rmtree(killed / CHECKPOINT_DIR)  # a study log carried to a fresh machine, without the trials' folders
@@ -119,4 +113,4 @@ def test_requeue_running_restarts_a_trial_whose_folder_was_lost(tmp_path, capsys
     assert [t.state for t in load(killed).trials] == [TrialState.RUNNING]
     main([*tune_args(killed, fixed), "--requeue-running"])
     assert "trial 0 was interrupted" in capsys.readouterr().out
-    assert_started_over(killed, straight)
+    assert_ends_as_uninterrupted(killed, straight)
