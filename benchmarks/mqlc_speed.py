@@ -233,6 +233,34 @@ def predict_speed(scenario: str, repeats: int, seed: int) -> dict:
     return {"network_ms": 1000 * statistics.median(network), "predict_ms": 1000 * statistics.median(full)}
 
 
+def targets(fraction: float, rows: list[dict], capability: str) -> list[tuple[str, str, bool]]:
+    """The speed issue's targets against this run: ``(target, measured, met)``. The joint-steps/s
+    targets are stated for an AVX-512 Xeon; on an AVX2 core (the EPYCs) they are the EPYC ones."""
+    xeon = capability.startswith("AVX512")
+    out = [("gradient step >= 55 % of the matmul rate (wall)", f"{100 * fraction:.0f} %", fraction >= 0.55)]
+
+    def rate(algo: str, k: int) -> float | None:
+        found = [r["steps_per_s"] for r in rows if r["algo"] == algo and r["n_envs"] == k]
+        return max(found) if found else None  # the best VecEnv of the run
+
+    wanted = [(ROWS["mqlc"], 8, 350 if xeon else 100)]
+    if xeon:
+        wanted += [(ROWS["mqlc"], 1, 200), (ROWS["mqlc-authors"], 8, 120)]
+    for algo, k, goal in wanted:
+        value = rate(algo, k)
+        if value is not None:
+            out.append((f"{algo} learn(), K = {k}: >= {goal} joint steps/s", f"{value:.0f}", value >= goal))
+    for k in sorted({r["n_envs"] for r in rows}):
+        mqlc, dqn = rate("MQLC", k), rate("DQN", k)
+        if mqlc and dqn:
+            out.append((f"MQLC / DQN cost per joint step, K = {k}: <= 2.5", f"{dqn / mqlc:.2f}", dqn / mqlc <= 2.5))
+    single = rate(ROWS["mqlc"], 1)
+    if single:
+        minutes = 100_000 / single / 60
+        out.append(("a 100 000-step grid MQLC run (K = 1) <= 8 min", f"{minutes:.0f} min", minutes <= 8))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="normal")
@@ -295,6 +323,11 @@ def main() -> None:
             for name in (n for n in by if n != "DQN" and "DQN" in by):
                 ratio = by["DQN"]["steps_per_s"] / by[name]["steps_per_s"]
                 print(f"K={k}: {name} cost per joint step / DQN's = {ratio:.2f}")
+    capability = th.backends.cpu.get_cpu_capability()
+    print(f"\ntargets ({'AVX-512 Xeon' if capability.startswith('AVX512') else 'AVX2 EPYC'} figures, {capability}):")
+    print("| target | this run | met |\n|---|---|---|")
+    for target, measured, met in targets(rate / peak, [] if args.skip_learn else rows, capability):
+        print(f"| {target} | {measured} | {'yes' if met else 'no'} |")
     print(f"load average at end {os.getloadavg()[0]:.2f}")
 
 

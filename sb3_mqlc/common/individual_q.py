@@ -240,10 +240,15 @@ class IndividualQPolicy(BasePolicy):
         return self._predict(obs, deterministic=deterministic)
 
     def set_training_mode(self, mode: bool) -> None:
-        nets = [getattr(self, name) for name in self.trained_networks]
+        nets = tuple(getattr(self, name) for name in self.trained_networks)
         # SB3 calls this before every predict: nn.Module.train() walks and re-sets every submodule
-        # (~1.7 ms per call for MQLC's networks), so only do it where some module is in the other mode
-        if self.training != mode or any(m.training != mode for net in nets for m in net.modules()):
+        # (~1.7 ms per call for MQLC's networks), so only do it where some module is in the other
+        # mode. Even the walk of `modules()` costs ~0.5 ms on a busy core, so the flat list of the
+        # networks' modules is kept, and rebuilt when a network is replaced (e.g. a new global Q).
+        if getattr(self, "_mode_cache_key", None) != tuple(map(id, nets)):
+            self._mode_cache_key = tuple(map(id, nets))
+            self._mode_cache_modules = tuple(m for net in nets for m in net.modules())
+        if self.training != mode or any(m.training != mode for m in self._mode_cache_modules):
             for net in nets:
                 net.train(mode)
         self.training = mode

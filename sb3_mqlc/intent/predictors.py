@@ -226,7 +226,7 @@ class NeuralPredictor(nn.Module, TrajectoryPredictor):
         if switch:
             torch.set_num_threads(self.inference_threads)
         try:
-            with torch.no_grad():
+            with torch.inference_mode():  # as no_grad, the same values, less bookkeeping per op
                 out = self(
                     torch.as_tensor(hist, dtype=param.dtype, device=param.device),
                     torch.as_tensor(mask, device=param.device),

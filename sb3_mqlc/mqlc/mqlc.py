@@ -311,14 +311,22 @@ class MQLC(JointOffPolicyAlgorithm):
     ) -> tuple[np.ndarray, np.ndarray]:
         if self.num_timesteps >= learning_starts:
             self._set_policy_exploration()
+        self.policy.last_urgency = None  # set again by predict if it runs (after learning_starts)
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        self._record_urgency(self._last_obs)
+        self._record_urgency(self._last_obs, self.policy.last_urgency)
         return action, buffer_action
 
-    def _record_urgency(self, obs: np.ndarray | dict[str, np.ndarray] | None) -> None:
+    def _record_urgency(
+        self, obs: np.ndarray | dict[str, np.ndarray] | None, computed: th.Tensor | None = None
+    ) -> None:
+        """Log the urgency of the collected observations: ``computed`` when predict just computed it
+        on ``obs`` (the same float32 values), else from ``obs`` (random actions before learning_starts)."""
         if obs is None or isinstance(obs, dict):  # dict observations are refused by check_joint_spaces
             return
-        values = urgency(np.asarray(obs, dtype=np.float32), self.policy.urgency_config)
+        if computed is not None:
+            values = computed.cpu().numpy()
+        else:
+            values = urgency(np.asarray(obs, dtype=np.float32), self.policy.urgency_config)
         self.logger.record_mean("rollout/urgency_mean", float(np.mean(values)))
         self.logger.record_mean(
             "rollout/high_priority_fraction", float(np.mean(values > self.policy.urgency_threshold))
