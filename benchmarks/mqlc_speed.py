@@ -250,10 +250,9 @@ def targets(fraction: float, rows: list[dict], capability: str) -> list[tuple[st
         value = rate(algo, k)
         if value is not None:
             out.append((f"{algo} learn(), K = {k}: >= {goal} joint steps/s", f"{value:.0f}", value >= goal))
-    for k in sorted({r["n_envs"] for r in rows}):
-        mqlc, dqn = rate("MQLC", k), rate("DQN", k)
-        if mqlc and dqn:
-            out.append((f"MQLC / DQN cost per joint step, K = {k}: <= 2.5", f"{dqn / mqlc:.2f}", dqn / mqlc <= 2.5))
+    mqlc, dqn = rate("MQLC", 1), rate("DQN", 1)  # K = 1: at K envs DQN keeps SB3's counting, not the ratio
+    if mqlc and dqn:
+        out.append(("MQLC / DQN cost per joint step, K = 1: <= 2.5", f"{dqn / mqlc:.2f}", dqn / mqlc <= 2.5))
     single = rate(ROWS["mqlc"], 1)
     if single:
         minutes = 100_000 / single / 60
