@@ -114,6 +114,10 @@ def study_summary(study: optuna.Study) -> dict[str, Any]:
     trials = study.get_trials(deepcopy=False)
     counts = {state.name.lower(): sum(t.state == state for t in trials) for state in TrialState}
     summary: dict[str, Any] = {"study_name": study.study_name, "n_trials": len(trials), **counts}
+    # the study's own compute, whichever processes and sessions ran it (a report's wall_time_s is
+    # that of the command that wrote it, 0 for a rerun on a finished study)
+    durations = [t.duration.total_seconds() for t in trials if t.state.is_finished() and t.duration is not None]
+    summary["trials_duration_s"] = round(sum(durations), 1)
     if counts["complete"]:
         best = study.best_trial
         summary.update(

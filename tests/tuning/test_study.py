@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import optuna
@@ -60,6 +61,10 @@ def test_local_study_resumes_and_best_params_train(tmp_path, capsys):
     assert "the study holds 3" in capsys.readouterr().out
     _tune(tmp_path, "--n-trials", "0")  # results only
     assert "ran 0 trials" in capsys.readouterr().out
+    report = json.loads((out / "report.json").read_text())  # describes the study, not only this command
+    assert report["ran_here"] == 0 and report["n_trials"] == 3
+    durations = sum(t.duration.total_seconds() for t in study.trials)
+    assert durations > 0 and report["trials_duration_s"] == pytest.approx(durations, abs=0.06)
 
     # the best parameters round-trip into `sb3-mqlc train --hyperparams`
     best = yaml.safe_load((out / "best_hyperparams.yml").read_text())["dqn"]  # keyed by the row: compare takes it too
