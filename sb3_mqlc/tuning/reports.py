@@ -115,8 +115,11 @@ def study_summary(study: optuna.Study) -> dict[str, Any]:
     counts = {state.name.lower(): sum(t.state == state for t in trials) for state in TrialState}
     summary: dict[str, Any] = {"study_name": study.study_name, "n_trials": len(trials), **counts}
     # the study's own compute, whichever processes and sessions ran it (a report's wall_time_s is
-    # that of the command that wrote it, 0 for a rerun on a finished study)
-    durations = [t.duration.total_seconds() for t in trials if t.state.is_finished() and t.duration is not None]
+    # that of the command that wrote it, 0 for a rerun on a finished study); complete and pruned
+    # trials only: an interrupted trial is marked FAIL when the next command starts, so its span
+    # holds the time nothing ran
+    ran = (TrialState.COMPLETE, TrialState.PRUNED)
+    durations = [t.duration.total_seconds() for t in trials if t.state in ran and t.duration is not None]
     summary["trials_duration_s"] = round(sum(durations), 1)
     if counts["complete"]:
         best = study.best_trial

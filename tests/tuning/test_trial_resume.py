@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 
 import optuna
+import pytest
 from optuna.trial import TrialState
 
 from sb3_mqlc.cli import main
@@ -91,6 +93,10 @@ def test_killed_trial_is_requeued_and_ends_with_the_uninterrupted_value(tmp_path
     main(tune_args(killed, fixed))  # the same command again
     assert_ends_as_uninterrupted(killed, straight)
     assert not (killed / CHECKPOINT_DIR / "trial0").exists()
+    # the study's compute counts the trial that ran, not the killed one's span up to its requeue
+    _, resumed = load(killed).trials
+    report = json.loads((killed / "report.json").read_text())
+    assert report["trials_duration_s"] == pytest.approx(resumed.duration.total_seconds(), abs=0.06)
 
 
 def test_a_trial_killed_before_a_usable_checkpoint_starts_over(tmp_path):
