@@ -245,8 +245,9 @@ class IndividualQPolicy(BasePolicy):
         # (~1.7 ms per call for MQLC's networks), so only do it where some module is in the other
         # mode. Even the walk of `modules()` costs ~0.5 ms on a busy core, so the flat list of the
         # networks' modules is kept, and rebuilt when a network is replaced (e.g. a new global Q).
-        if getattr(self, "_mode_cache_key", None) != tuple(map(id, nets)):
-            self._mode_cache_key = tuple(map(id, nets))
+        key = tuple(map(id, nets))
+        if getattr(self, "_mode_cache_key", None) != key:
+            self._mode_cache_key = key
             self._mode_cache_modules = tuple(m for net in nets for m in net.modules())
         if self.training != mode or any(m.training != mode for m in self._mode_cache_modules):
             for net in nets:
