@@ -7,7 +7,8 @@
 #                  (grid 1's were lost), then the paper's protocol (sb3-mqlc paper-eval) on them (with
 #                  lane both; run lane by lane, call `sb3-mqlc paper-eval runs/rerun/normal-paper-models` after both)
 #   ten-seeds SET  (e) seeds 5-9 of MQLC, QCOMBO, VDN, DQN beside the committed seeds 0-4 of SET:
-#                  paper-literal (control (b)'s rows) or authors (control (a)'s rows)
+#                  paper-literal (control (b)'s rows), authors (control (a)'s rows) or tuned (control
+#                  (d)'s tuned rows: each method with its study's best_hyperparams.yml, on paper)
 # Usage: bash studies/controls/controls.sh PART [SET] [lane]   (lane: both (default), mqlc or baselines,
 # so that each lane can start when a core frees up). Rerunning skips finished runs and resumes a
 # killed one from its checkpoint; never start the same lane twice at once. Out: $ROOT/<part's folder>
@@ -19,6 +20,7 @@ export OMP_NUM_THREADS=1
 PART=${1:?"controls.sh: PART must be authors, grid1-models or ten-seeds"}
 shift
 ROOT=${ROOT:-runs/rerun}
+HYPERPARAMS=()  # --hyperparams FILE for the tuned set
 COMMON=(--scenario normal --timesteps "${STEPS:-100000}" --eval-episodes "${EVAL:-50}" --eval-points "${POINTS:-10}"
         --curve-episodes "${CURVE:-10}" --workers 1 --checkpoint-every 10000 --keep-best)
 case "$PART" in
@@ -27,7 +29,7 @@ case "$PART" in
   grid1-models) PRESET=paper; SEEDS=(--seeds 5); OUT=$ROOT/normal-paper-models
     MQLC=(mqlc); BASELINES=(qcombo vdn dqn) ;;
   ten-seeds)
-    SET=${1:?"controls.sh ten-seeds: SET must be paper-literal or authors"}
+    SET=${1:?"controls.sh ten-seeds: SET must be paper-literal, authors or tuned"}
     shift
     SEEDS=(--seed 5 --seeds 5); OUT=$ROOT/ten-seeds-$SET
     case "$SET" in
@@ -35,8 +37,15 @@ case "$PART" in
         MQLC=(mqlc); BASELINES=(qcombo vdn dqn) ;;
       authors) PRESET=paper; FROM=docs/results/rerun/authors-schedule/runs
         MQLC=(mqlc-authors); BASELINES=(qcombo-authors vdn-authors dqn-authors) ;;
-      *) echo "controls.sh ten-seeds: SET must be paper-literal or authors, not '$SET'" >&2; exit 2 ;;
+      tuned) PRESET=paper; FROM=docs/results/rerun/equal-tuning/tuned/runs
+        MQLC=(mqlc); BASELINES=(qcombo vdn dqn) ;;
+      *) echo "controls.sh ten-seeds: SET must be paper-literal, authors or tuned, not '$SET'" >&2; exit 2 ;;
     esac
+    if [[ $SET == tuned ]]; then  # the four studies' best settings in one algo -> kwargs mapping
+      mkdir -p "$OUT"
+      cat docs/results/rerun/equal-tuning/tune/{mqlc,qcombo,vdn,dqn}/best_hyperparams.yml > "$OUT/hyperparams.yml"
+      HYPERPARAMS=(--hyperparams "$OUT/hyperparams.yml")
+    fi
     for algo in "${MQLC[@]}" "${BASELINES[@]}"; do  # the committed seeds 0-4, so that one report holds all 10
       row=$(.venv/bin/python -c "from sb3_mqlc.experiments.algos import get_algo; from sb3_mqlc.experiments.spec \
 import slugify; print(slugify(get_algo('$algo').label))")  # the runner's folder of the row
@@ -48,7 +57,7 @@ import slugify; print(slugify(get_algo('$algo').label))")  # the runner's folder
   *) echo "controls.sh: PART must be authors, grid1-models or ten-seeds, not '$PART'" >&2; exit 2 ;;
 esac
 LANE=${1:-both}
-run() { .venv/bin/sb3-mqlc compare "${COMMON[@]}" --preset "$PRESET" "${SEEDS[@]}" --out "$OUT" --algos "$@"; }
+run() { .venv/bin/sb3-mqlc compare "${COMMON[@]}" --preset "$PRESET" "${SEEDS[@]}" "${HYPERPARAMS[@]}" --out "$OUT" --algos "$@"; }
 case "$LANE" in
   both) run "${BASELINES[@]}" & run "${MQLC[@]}"; wait ;;  # MQLC's runs cost about the other three's together
   mqlc) run "${MQLC[@]}" ;;
