@@ -43,7 +43,7 @@ case "$PART" in
     esac
     if [[ $SET == tuned ]]; then  # the four studies' best settings in one algo -> kwargs mapping
       mkdir -p "$OUT"
-      cat docs/results/rerun/equal-tuning/tune/{mqlc,qcombo,vdn,dqn}/best_hyperparams.yml > "$OUT/hyperparams.yml"
+      for algo in "${MQLC[@]}" "${BASELINES[@]}"; do cat "docs/results/rerun/equal-tuning/tune/$algo/best_hyperparams.yml"; done > "$OUT/hyperparams.yml"
       HYPERPARAMS=(--hyperparams "$OUT/hyperparams.yml")
     fi
     for algo in "${MQLC[@]}" "${BASELINES[@]}"; do  # the committed seeds 0-4, so that one report holds all 10
